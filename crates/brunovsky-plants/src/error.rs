@@ -91,6 +91,14 @@ pub enum PlantError {
         /// What is wrong, and what was expected.
         problem: SystemFileProblem,
     },
+    /// A benchmark family name (`families::Family`) is not one of the known ones.
+    #[error("unknown benchmark family `{name}`: expected one of {known}")]
+    UnknownFamily {
+        /// The name given.
+        name: String,
+        /// The known names, comma-separated.
+        known: String,
+    },
     /// A symbolic parameter set could not be turned into a control-affine
     /// system (e.g. a parameter expression uses an input's name).
     #[error("cannot build the control-affine system: {0}")]

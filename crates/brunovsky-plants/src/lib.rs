@@ -15,6 +15,9 @@
 //! | [`Quadratic`] | $\dot x = a x^2 + u$ | `x` | `u` |
 //! | [`TwoLinkArm`] | $M(q)\ddot q + C(q,\dot q)\dot q + D\dot q + P(q) = \tau$; $r = \mathrm{fk}(q)$ | `q1 q2 w1 w2` | `tau1 tau2` |
 //!
+//! [`families`] generates `n`-state benchmark systems (as system-file text) for
+//! scaling measurements.
+//!
 //! System files (TOML, see `systems/README.md` in the repository) describe
 //! a control-affine system as expression strings: [`load_system`],
 //! [`parse_system`].
@@ -35,6 +38,7 @@
 #[cfg(feature = "dual")]
 pub mod dual;
 pub mod error;
+pub mod families;
 pub mod flexible_joint;
 mod params;
 pub mod pendulum;
