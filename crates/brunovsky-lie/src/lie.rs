@@ -169,12 +169,20 @@ pub fn jacobian_of(es: &[Expr], states: &[Symbol]) -> Vec<Vec<Expr>> {
         .collect()
 }
 
+/// Matrices up to this size have every minor of [`determinant`] simplified (textbook-sized
+/// formulas); larger ones keep the minors as shared DAG nodes and simplify only the result.
+pub const SIMPLIFIED_MINORS_UP_TO: usize = 4;
+
 /// Determinant of a square matrix of expressions (rows), by Laplace expansion
-/// along rows with the minors of each column subset memoized
-/// ($O(n\,2^n)$ products), simplified.
+/// along rows with the minors of each column subset memoized ($O(n\,2^n)$
+/// products of DAG nodes, never expanded into monomials). Up to
+/// [`SIMPLIFIED_MINORS_UP_TO`] rows every minor is simplified; the result is
+/// always passed through the budgeted `Expr::simplify` (a large determinant
+/// comes back as its DAG, whose zero test is the randomized one of
+/// `brunovsky-sym`).
 ///
 /// # Panics
-/// When the matrix is not square.
+/// When the matrix is not square, or has more than 24 rows.
 #[track_caller]
 pub fn determinant(rows: &[Vec<Expr>]) -> Expr {
     let n = rows.len();
@@ -182,19 +190,21 @@ pub fn determinant(rows: &[Vec<Expr>]) -> Expr {
         rows.iter().all(|r| r.len() == n),
         "determinant of a non-square matrix"
     );
+    assert!(n <= 24, "determinant of a {n} x {n} matrix: at most 24 rows");
     if n == 0 {
         return Expr::one();
     }
+    let small = n <= SIMPLIFIED_MINORS_UP_TO;
     // minors[mask] = det of the submatrix of rows n-|mask|..n and columns in mask
-    let mut minors: std::collections::HashMap<u64, Expr> = std::collections::HashMap::new();
+    let mut minors: std::collections::HashMap<u32, Expr> = std::collections::HashMap::new();
     minors.insert(0, Expr::one());
     for size in 1..=n {
         let row = n - size;
-        let masks: Vec<u64> = (0u64..(1u64 << n))
+        let masks: Vec<u32> = (0u32..(1u32 << n))
             .filter(|m| m.count_ones() as usize == size)
             .collect();
         for mask in masks {
-            let mut acc = Expr::zero();
+            let mut terms = Vec::with_capacity(size);
             let mut sign_pos = 0usize;
             for c in 0..n {
                 if mask & (1 << c) == 0 {
@@ -205,21 +215,19 @@ pub fn determinant(rows: &[Vec<Expr>]) -> Expr {
                     let sub = &minors[&(mask & !(1 << c))];
                     if !sub.is_exact_zero() {
                         let term = a * sub;
-                        acc = if sign_pos.is_multiple_of(2) {
-                            acc + term
-                        } else {
-                            acc - term
-                        };
+                        terms.push(if sign_pos.is_multiple_of(2) { term } else { -term });
                     }
                 }
                 sign_pos += 1;
             }
-            minors.insert(mask, tidy(acc));
+            let acc = Expr::sum(terms);
+            minors.insert(mask, if small { tidy(acc) } else { acc });
         }
         // free the minors of the size before last: they are no longer needed
         minors.retain(|m, _| m.count_ones() as usize >= size);
     }
-    minors.remove(&((1u64 << n) - 1)).expect("full minor computed")
+    let d = minors.remove(&((1u32 << n) - 1)).expect("full minor computed");
+    if small { d } else { tidy(d) }
 }
 
 /// Selects rows and columns of a matrix of expressions.

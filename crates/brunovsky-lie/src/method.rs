@@ -9,10 +9,20 @@ use brunovsky_sym::{Expr, ZeroMethod, ZeroVerdict};
 /// expression). `Sampled` means at least one part was decided by evaluating
 /// at `points` seeded points (`seed`), so the verdict holds on those points
 /// and is evidence, not proof, elsewhere.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Method {
     /// Decided by exact symbolic computation.
     Exact,
+    /// Decided by exact arithmetic, with the zero verdicts it rests on reached by the
+    /// randomized identity test of `brunovsky-sym` (modular evaluation at `points` random
+    /// points): the verdict is wrong with probability at most `error_bound`, and holds on the
+    /// whole domain (it is not a statement about sampled points).
+    Randomized {
+        /// Most points any one test evaluated.
+        points: usize,
+        /// Sum of the error bounds of the tests it rests on (a union bound).
+        error_bound: f64,
+    },
     /// Decided on `points` sampled points drawn with `seed`.
     Sampled {
         /// Number of points evaluated.
@@ -23,11 +33,26 @@ pub enum Method {
 }
 
 impl Method {
-    /// Combines two methods: exact only when both are exact; otherwise the
-    /// sampled one (the larger point count when both are sampled).
+    /// Combines two methods: exact only when both are exact; sampled when either is (the
+    /// larger point count when both are); otherwise randomized, with the error bounds added.
     pub fn and(self, other: Method) -> Method {
         match (self, other) {
             (Method::Exact, m) | (m, Method::Exact) => m,
+            (s @ Method::Sampled { .. }, Method::Randomized { .. })
+            | (Method::Randomized { .. }, s @ Method::Sampled { .. }) => s,
+            (
+                Method::Randomized {
+                    points: a,
+                    error_bound: e,
+                },
+                Method::Randomized {
+                    points: b,
+                    error_bound: f,
+                },
+            ) => Method::Randomized {
+                points: a.max(b),
+                error_bound: e + f,
+            },
             (Method::Sampled { points: a, seed: s }, Method::Sampled { points: b, seed: t }) => {
                 if a >= b {
                     Method::Sampled { points: a, seed: s }
@@ -42,12 +67,22 @@ impl Method {
     pub fn is_exact(&self) -> bool {
         matches!(self, Method::Exact)
     }
+
+    /// `true` unless the method is [`Method::Sampled`]: the verdict holds on the whole domain
+    /// (exactly, or up to the stated error bound of the randomized identity test).
+    pub fn is_symbolic(&self) -> bool {
+        !matches!(self, Method::Sampled { .. })
+    }
 }
 
 impl std::fmt::Display for Method {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Method::Exact => write!(f, "exact"),
+            Method::Randomized { points, error_bound } => write!(
+                f,
+                "randomized identity test, exact arithmetic mod p ({points} points, error <= {error_bound:.0e})"
+            ),
             Method::Sampled { points, seed } => write!(f, "sampled ({points} points, seed {seed})"),
         }
     }
@@ -93,6 +128,10 @@ impl ZeroCheck {
 pub(crate) fn method_of(m: &ZeroMethod) -> Method {
     match m {
         ZeroMethod::Exact => Method::Exact,
+        ZeroMethod::Randomized { points, .. } => Method::Randomized {
+            points: *points,
+            error_bound: m.error_bound().unwrap_or(1.0),
+        },
         ZeroMethod::Sampled { points, seed } => Method::Sampled {
             points: *points,
             seed: *seed,

@@ -26,6 +26,7 @@ pub mod compile;
 mod doc;
 pub mod error;
 pub mod expr;
+pub mod modular;
 mod ops;
 pub mod parse;
 mod print;
@@ -40,6 +41,7 @@ pub use error::SymError;
 pub use expr::{Expr, Func, Node, Rational, Symbol};
 pub use parse::parse;
 pub use scalar::Scalar;
+pub use simplify::EXPANSION_BUDGET;
 pub use zero::{ZeroMethod, ZeroVerdict};
 
 /// The README's example, compiled and run as a doctest.

@@ -8,6 +8,7 @@
 //! * The trigonometric reduction rewrites $\sin^2 a \to 1 - \cos^2 a$ in an expanded $N$; modulo
 //!   the single relation $\sin^2 a + \cos^2 a = 1$ this remainder is unique.
 
+use std::cell::Cell;
 use std::collections::HashMap;
 
 use crate::expr::{Expr, Func, Node, Num, Rational, base_exp, looks_negative, split_coef, term_parts};
@@ -29,10 +30,84 @@ fn terms_of(e: &Expr) -> Vec<Expr> {
     }
 }
 
+thread_local! {
+    /// Products of monomials the running expansion may still form (`None`: unbounded).
+    static BUDGET: Cell<Option<usize>> = const { Cell::new(None) };
+    /// Set when an expansion ran out of [`BUDGET`]: its result is meaningless.
+    static EXCEEDED: Cell<bool> = const { Cell::new(false) };
+}
+
+/// The default budget of [`within_budget`] for the exact normal forms behind
+/// [`Expr::simplify`] and [`Expr::is_zero`]: this many monomial products.
+pub const EXPANSION_BUDGET: usize = 60_000;
+
+/// Runs `f` (which expands) allowing at most `products` products of monomials in
+/// [`mul_expanded`]; `None` when `f` ran out of them (its result is then discarded, so an
+/// expansion that would produce millions of monomials costs at most `products` steps).
+/// Nested calls get the smaller of their budget and what is left of the outer one.
+pub(crate) fn within_budget<T>(products: usize, f: impl FnOnce() -> T) -> Option<T> {
+    let outer = BUDGET.with(|b| b.get());
+    let outer_exceeded = EXCEEDED.with(|x| x.replace(false));
+    let mine = outer.map_or(products, |o| o.min(products));
+    BUDGET.with(|b| b.set(Some(mine)));
+    let r = f();
+    let left = BUDGET.with(|b| b.get()).unwrap_or(0);
+    let exceeded = EXCEEDED.with(|x| x.get());
+    // hand what was used back to the outer budget
+    BUDGET.with(|b| b.set(outer.map(|o| o.saturating_sub(mine - left))));
+    EXCEEDED.with(|x| x.set(outer_exceeded || (exceeded && outer.is_some_and(|o| o <= mine))));
+    if exceeded { None } else { Some(r) }
+}
+
+/// An upper bound on the number of monomials of the expansion of `e` (saturating): sums add,
+/// products multiply, a positive integer power of a sum raises, everything else is one atom
+/// (a negative power of a sum is a denominator; its expansion is counted as one atom).
+/// One pass over the DAG.
+pub(crate) fn monomial_bound(e: &Expr) -> usize {
+    fn rec(e: &Expr, memo: &mut HashMap<Expr, usize>) -> usize {
+        if let Some(&c) = memo.get(e) {
+            return c;
+        }
+        let c = match e.node() {
+            Node::Add(v) => v.iter().fold(0usize, |a, t| a.saturating_add(rec(t, memo))),
+            Node::Mul(v) => v.iter().fold(1usize, |a, t| a.saturating_mul(rec(t, memo))),
+            Node::Pow(b, k) if k.is_integer() && !k.is_negative() => {
+                let t = rec(b, memo);
+                let k = u32::try_from(k.numer()).unwrap_or(u32::MAX);
+                t.checked_pow(k).unwrap_or(usize::MAX)
+            }
+            _ => 1,
+        };
+        memo.insert(e.clone(), c);
+        c
+    }
+    rec(e, &mut HashMap::new())
+}
+
+/// Takes `n` products from the running budget; `false` (and the budget marked exceeded)
+/// when there are not that many left.
+fn spend(n: usize) -> bool {
+    BUDGET.with(|b| match b.get() {
+        None => true,
+        Some(left) if left >= n && !EXCEEDED.with(|x| x.get()) => {
+            b.set(Some(left - n));
+            true
+        }
+        Some(_) => {
+            EXCEEDED.with(|x| x.set(true));
+            false
+        }
+    })
+}
+
 /// Product of two expanded expressions, expanded.
 pub(crate) fn mul_expanded(a: &Expr, b: &Expr) -> Expr {
     let (ta, tb) = (terms_of(a), terms_of(b));
     if ta.len() == 1 && tb.len() == 1 {
+        return Expr::product([a.clone(), b.clone()]);
+    }
+    if !spend(ta.len() * tb.len()) {
+        // out of budget: the caller's result is discarded; stop growing it
         return Expr::product([a.clone(), b.clone()]);
     }
     let mut out = Vec::with_capacity(ta.len() * tb.len());
@@ -583,7 +658,9 @@ pub(crate) fn cost(e: &Expr) -> usize {
 impl Expr {
     /// A small equivalent form: the smallest (as a tree) of the expression itself, its expansion,
     /// and its rational normal form $N/D$ with $N$ reduced by $\sin^2 + \cos^2 = 1$ in either
-    /// direction and common monomial factors pulled out of $N$.
+    /// direction and common monomial factors pulled out of $N$. Each candidate is built under
+    /// [`EXPANSION_BUDGET`] monomial products; one that would exceed it is not built, so the cost
+    /// is bounded for any DAG (a large derived expression comes back in its DAG form).
     ///
     /// # Examples
     /// ```
@@ -602,19 +679,26 @@ impl Expr {
                 best = c;
             }
         };
-        let ex = self.expand();
-        consider(ex);
-        let mut rz = Rationalizer::new(false);
-        let r = rz.run(self);
+        // each candidate is built under its own expansion budget: a form whose expansion would
+        // run into millions of monomials is skipped instead of built (the DAG form stays);
+        // when even the bound on the monomial count is beyond the budget, nothing is tried
+        if monomial_bound(self) > EXPANSION_BUDGET {
+            return best;
+        }
+        if let Some(ex) = within_budget(EXPANSION_BUDGET, || self.expand()) {
+            consider(ex);
+        }
+        let Some(r) = within_budget(EXPANSION_BUDGET, || Rationalizer::new(false).run(self)) else {
+            return best;
+        };
         let den_inv = Expr::pow_rat(&r.den, Rational::MINUS_ONE);
-        for n in [
-            r.num.clone(),
-            trig_reduce(&r.num, true),
-            trig_reduce(&r.num, false),
-        ] {
-            consider(Expr::product([n.clone(), den_inv.clone()]));
-            let f = factor_content(&n);
-            consider(Expr::product([f, den_inv.clone()]));
+        consider(Expr::product([r.num.clone(), den_inv.clone()]));
+        consider(Expr::product([factor_content(&r.num), den_inv.clone()]));
+        for to_cos in [true, false] {
+            if let Some(n) = within_budget(EXPANSION_BUDGET, || trig_reduce(&r.num, to_cos)) {
+                consider(Expr::product([n.clone(), den_inv.clone()]));
+                consider(Expr::product([factor_content(&n), den_inv.clone()]));
+            }
         }
         best
     }

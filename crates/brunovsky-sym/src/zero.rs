@@ -3,13 +3,27 @@
 use std::collections::{HashMap, HashSet};
 
 use crate::expr::{Expr, Func, Node, Symbol};
-use crate::simplify::{Rationalizer, trig_reduce};
+use crate::modular::{MODULAR_SEED, ModularProgram, ModularVerdict, decide_zero};
+use crate::simplify::{EXPANSION_BUDGET, Rationalizer, trig_reduce, within_budget};
 
 /// How a [`ZeroVerdict`] was reached.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum ZeroMethod {
     /// Decided by an exact normal form (never wrong).
     Exact,
+    /// Decided by the randomized identity test of [`crate::modular`]: exact arithmetic modulo
+    /// primes above $2^{60}$ at `points` random points drawn from `seed`, every value zero. The
+    /// expression is identically zero except with probability at most `error_bound()`
+    /// ($\prod_k \deg / p_k$, Schwartz–Zippel with the degree bound `degree`). Only zero verdicts
+    /// carry this method: a non-zero value modulo $p$ is a proof, reported as `Exact`.
+    Randomized {
+        /// Number of points evaluated.
+        points: usize,
+        /// The seed of the points.
+        seed: u64,
+        /// The bound on the numerator's degree used in the error bound.
+        degree: u64,
+    },
     /// Decided by evaluation at `points` pseudo-random points drawn from `seed` (a non-zero
     /// verdict is certain if a point gave a clearly non-zero value; a zero verdict is probabilistic).
     Sampled {
@@ -38,6 +52,40 @@ impl ZeroVerdict {
     pub fn method(&self) -> &ZeroMethod {
         match self {
             ZeroVerdict::Zero(m) | ZeroVerdict::NonZero(m) => m,
+        }
+    }
+}
+
+impl ZeroMethod {
+    /// For [`ZeroMethod::Randomized`]: the probability bound that a zero verdict is wrong,
+    /// $\prod_{k < \text{points}} \min(1, \deg / p_k)$; `0` for `Exact`, `None` for `Sampled`
+    /// (floating-point sampling has no such bound).
+    pub fn error_bound(&self) -> Option<f64> {
+        match self {
+            ZeroMethod::Exact => Some(0.0),
+            ZeroMethod::Randomized { points, degree, .. } => Some(
+                (0..*points)
+                    .map(|k| {
+                        let p = crate::modular::PRIMES[k % crate::modular::PRIMES.len()];
+                        (*degree as f64 / p as f64).min(1.0)
+                    })
+                    .product(),
+            ),
+            ZeroMethod::Sampled { .. } => None,
+        }
+    }
+}
+
+impl std::fmt::Display for ZeroMethod {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ZeroMethod::Exact => write!(f, "exact"),
+            ZeroMethod::Randomized { points, .. } => write!(
+                f,
+                "randomized identity test ({points} points mod p > 2^60, error <= {:.1e})",
+                self.error_bound().unwrap_or(1.0)
+            ),
+            ZeroMethod::Sampled { points, seed } => write!(f, "sampled ({points} points, seed {seed})"),
         }
     }
 }
@@ -219,16 +267,45 @@ fn sampled(e: &Expr) -> ZeroVerdict {
     })
 }
 
+/// The exact decision by the rational normal form and $\sin^2 \to 1 - \cos^2$, when it stays
+/// within [`crate::EXPANSION_BUDGET`] monomial products and the remainder is a normal
+/// form (or zero); `None` otherwise.
+fn exact_normal_form(e: &Expr) -> Option<ZeroVerdict> {
+    within_budget(EXPANSION_BUDGET, || {
+        let mut rz = Rationalizer::new(true);
+        let r = rz.run(e);
+        let n = trig_reduce(&r.num, true);
+        if n.is_exact_zero() {
+            Some(ZeroVerdict::Zero(ZeroMethod::Exact))
+        } else if in_exact_class(&n) {
+            Some(ZeroVerdict::NonZero(ZeroMethod::Exact))
+        } else {
+            None
+        }
+    })
+    .flatten()
+}
+
 impl Expr {
-    /// Decide $e = 0$ (as a function of its symbols).
+    /// Decide $e = 0$ (as a function of its symbols), never expanding beyond a budget.
     ///
-    /// Exact method: the rational normal form $e = N/D$ ($\tan = \sin/\cos$, $\sin$/$\cos$ of
-    /// integer combinations of symbols and of $\pi/2$ expanded by the addition formulas), then
-    /// $N$ expanded with $\sin^2 a \to 1 - \cos^2 a$. If that remainder is the constant $0$ the
-    /// verdict is `Zero(Exact)`. If it is not and every atom of $N$ is a symbol, $\pi$ or
-    /// $\sin$/$\cos$ of a symbol (no floats), the remainder is a normal form and the verdict is
-    /// `NonZero(Exact)`. Otherwise the expression is evaluated at [`SAMPLE_POINTS`] seeded points
-    /// (`Sampled`). `Exact` is never wrong; a `Sampled` zero is probabilistic.
+    /// 1. In the modular class of [`crate::modular`] (rationals, symbols, $\pi$, integer powers,
+    ///    $\sin$/$\cos$/$\tan$/$\exp$ of linear forms in the symbols): the expression is evaluated
+    ///    with exact arithmetic modulo primes above $2^{60}$ at random points, one pass over the
+    ///    DAG each. A non-zero value proves $e \ne 0$: `NonZero(Exact)`. All values zero: step 2
+    ///    may upgrade the verdict to `Zero(Exact)`; otherwise it is `Zero(Randomized)`, wrong with
+    ///    probability at most [`ZeroMethod::error_bound`] ($\le 10^{-30}$).
+    /// 2. The exact normal form, within [`crate::EXPANSION_BUDGET`] monomial
+    ///    products: $e = N/D$ ($\tan = \sin/\cos$, $\sin$/$\cos$ of integer combinations of
+    ///    symbols and of $\pi/2$ expanded by the addition formulas), then $N$ expanded with
+    ///    $\sin^2 a \to 1 - \cos^2 a$. A remainder $0$ gives `Zero(Exact)`; a non-zero remainder
+    ///    whose atoms are all symbols, $\pi$ or $\sin$/$\cos$ of a symbol is a normal form:
+    ///    `NonZero(Exact)`.
+    /// 3. Otherwise the expression is evaluated in floating point at [`SAMPLE_POINTS`] seeded
+    ///    points (`Sampled`).
+    ///
+    /// `Exact` is never wrong; `Randomized` and `Sampled` zeros are probabilistic, and only the
+    /// first has an error bound.
     ///
     /// # Examples
     /// ```
@@ -251,14 +328,28 @@ impl Expr {
                 ZeroVerdict::NonZero(ZeroMethod::Exact)
             };
         }
-        let mut rz = Rationalizer::new(true);
-        let r = rz.run(self);
-        let n = trig_reduce(&r.num, true);
-        if n.is_exact_zero() {
-            return ZeroVerdict::Zero(ZeroMethod::Exact);
+        // 1. the randomized identity test with exact arithmetic: one pass over the DAG per point
+        if let Some(prog) = ModularProgram::new(std::slice::from_ref(self)) {
+            match decide_zero(&prog) {
+                // a non-zero residue at an integer point is a proof
+                ModularVerdict::NonZero => return ZeroVerdict::NonZero(ZeroMethod::Exact),
+                ModularVerdict::Zero { points, .. } => {
+                    // 2. an exact normal form upgrades the verdict where it stays small
+                    return match exact_normal_form(self) {
+                        Some(v) => v,
+                        None => ZeroVerdict::Zero(ZeroMethod::Randomized {
+                            points,
+                            seed: MODULAR_SEED,
+                            degree: prog.degree_bound(),
+                        }),
+                    };
+                }
+                ModularVerdict::Undefined => {}
+            }
         }
-        if in_exact_class(&n) {
-            return ZeroVerdict::NonZero(ZeroMethod::Exact);
+        // 3. outside the class: the exact normal form within its budget, else sampling
+        if let Some(v) = exact_normal_form(self) {
+            return v;
         }
         sampled(self)
     }

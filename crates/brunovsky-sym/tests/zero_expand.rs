@@ -43,9 +43,11 @@ fn zero_test_exact_cases() {
 #[test]
 fn zero_test_sampled_cases() {
     let v = p("exp(x)*exp(-x) - 1").is_zero();
-    // exp(x)*exp(-x) is not combined by the canonical form: decided by sampling
+    // exp(x)*exp(-x) is not combined by the canonical form: decided by the randomized
+    // identity test (exact arithmetic modulo primes), with its error bound
     assert!(v.is_zero());
-    assert!(matches!(v.method(), ZeroMethod::Sampled { .. }));
+    assert!(matches!(v.method(), ZeroMethod::Randomized { .. }), "{v:?}");
+    assert!(v.method().error_bound().unwrap() <= 1e-30);
     let v = p("exp(x)*exp(-x) - 1 + 1/1000000").is_zero();
     assert!(!v.is_zero());
     let v = p("sqrt(x)*sqrt(x) - x").is_zero();
@@ -72,4 +74,33 @@ fn simplify_keeps_things_small() {
     assert_eq!(p("x/(x*y + x)").simplify(), p("1/(y + 1)"));
     let s = p("F1*J2*K/(J1^2*J2^2*N) + F2*J1*K/(J1^2*J2^2*N)").simplify();
     assert_eq!(s.to_text(), "K*(F1*J2 + F2*J1)/(J1^2*J2^2*N)");
+}
+
+#[test]
+fn large_identity_is_decided_without_expansion() {
+    // s^12 - (s^2 expanded)^6 with s = x1 + ... + x8: 50388 monomials when expanded, far beyond
+    // the expansion budget; the randomized test decides it in one pass per point
+    let s = Expr::sum((1..=8).map(|i| Expr::sym(&format!("x{i}"))));
+    let q = s.powi(2).expand();
+    let e = s.powi(12) - q.powi(6);
+    let v = e.is_zero();
+    assert!(v.is_zero());
+    assert!(matches!(v.method(), ZeroMethod::Randomized { .. }), "{v:?}");
+    // and one changed coefficient is a certain non-zero
+    let e = s.powi(12) - q.powi(6) + Expr::sym("x3").powi(12) / 1000;
+    let v = e.is_zero();
+    assert!(!v.is_zero());
+    assert_eq!(*v.method(), ZeroMethod::Exact);
+    // the trigonometric identity behind Lie brackets, at a size the normal form cannot reach
+    let t = Expr::sum((1..=8).map(|i| Expr::sym(&format!("x{i}")).sin()));
+    let c = Expr::sum((1..=8).map(|i| Expr::sym(&format!("x{i}")).cos()));
+    let lhs = (t.powi(2) + c.powi(2)).powi(6);
+    let pairs = Expr::sum((1..=8).flat_map(|i| {
+        (1..=8).map(move |j| {
+            let (xi, xj) = (Expr::sym(&format!("x{i}")), Expr::sym(&format!("x{j}")));
+            (xi - xj).cos()
+        })
+    }));
+    let v = (lhs - pairs.powi(6)).is_zero();
+    assert!(v.is_zero(), "{v:?}");
 }

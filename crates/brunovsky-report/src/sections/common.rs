@@ -50,7 +50,7 @@ pub struct FormulaCheck {
     pub difference: Expr,
     /// Whether the difference is zero.
     pub equal: bool,
-    /// `exact` or `sampled (N points, seed S)`.
+    /// `exact`, `randomized identity test (...)` or `sampled (N points, seed S)`.
     pub method: String,
 }
 
@@ -58,12 +58,7 @@ pub struct FormulaCheck {
 pub fn check_formula(ours: &Expr, printed: &Expr) -> FormulaCheck {
     let difference = (ours - printed).simplify();
     let verdict = difference.is_zero();
-    let method = match verdict.method() {
-        brunovsky_sym::ZeroMethod::Exact => "exact".to_string(),
-        brunovsky_sym::ZeroMethod::Sampled { points, seed } => {
-            format!("sampled ({points} points, seed {seed})")
-        }
-    };
+    let method = verdict.method().to_string();
     FormulaCheck {
         difference,
         equal: verdict.is_zero(),
