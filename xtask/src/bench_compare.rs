@@ -1,4 +1,5 @@
-//! `cargo xtask bench-compare [--quick] [--rounds N] [--skip-python] [--out FILE]`
+//! `cargo xtask bench-compare [--quick] [--rounds N] [--skip-python] [--out FILE]`, and
+//! `cargo xtask bench-compare --scaling [--family F]... [--min-n N] [--max-n N] [--cap SECONDS]`
 //!
 //! Runs, back to back on this machine, the Python references in `benches/compare/` (SymPy derivation,
 //! SciPy `solve_ivp(RK45)` closed loop; venv bootstrapped by `benches/compare/setup.sh`) and the Rust
@@ -9,6 +10,11 @@
 //! With `--rounds N` the whole Python + Rust pair runs N times, alternating, and each ratio is the
 //! median of the N per-round ratios (these machines are noisy: two cores, other builds running).
 //!
+//! With `--scaling` it runs the time-against-`n` comparison instead (`scaling.rs`: the benchmark
+//! families of `brunovsky_plants::families`, SymPy's `sympy_scaling.py` against
+//! `examples/bench_scaling.rs`, written to `target/bench-compare/scaling.json`); without it the
+//! behaviour above is unchanged.
+//!
 //! std + anyhow only: the JSON the scripts print is read by the small parser at the end of this file.
 
 use anyhow::{Context, Result, anyhow, bail};
@@ -16,6 +22,8 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode, Stdio};
+
+mod scaling;
 
 /// Entry point from `main.rs`: errors are printed on stderr, exit status 1.
 pub fn main(root: &Path, args: &[String]) -> ExitCode {
@@ -63,7 +71,8 @@ fn parse_args(args: &[String]) -> Result<Options> {
             }
             other => bail!(
                 "unknown argument `{other}`; usage: cargo xtask bench-compare [--quick] [--rounds N] \
-                 [--skip-python] [--out FILE]"
+                 [--skip-python] [--out FILE], or cargo xtask bench-compare --scaling [--family F]... \
+                 [--min-n N] [--max-n N] [--cap SECONDS] [--skip-python] [--out FILE]"
             ),
         }
     }
@@ -74,6 +83,9 @@ fn parse_args(args: &[String]) -> Result<Options> {
 type Tasks = BTreeMap<String, Json>;
 
 fn run(root: &Path, args: &[String]) -> Result<()> {
+    if args.iter().any(|a| a == "--scaling") {
+        return scaling::run(root, args);
+    }
     let opts = parse_args(args)?;
     let compare = root.join("benches/compare");
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
@@ -99,25 +111,7 @@ fn run(root: &Path, args: &[String]) -> Result<()> {
     let python = if opts.skip_python {
         None
     } else {
-        eprintln!("bench-compare: bootstrapping benches/compare/.venv…");
-        let out = Command::new("bash")
-            .arg(compare.join("setup.sh"))
-            .stderr(Stdio::inherit())
-            .output()
-            .context("running benches/compare/setup.sh")?;
-        if !out.status.success() {
-            bail!("benches/compare/setup.sh failed ({})", out.status);
-        }
-        let py = String::from_utf8(out.stdout)?
-            .trim()
-            .lines()
-            .last()
-            .unwrap_or_default()
-            .to_string();
-        if py.is_empty() {
-            bail!("benches/compare/setup.sh printed no python path");
-        }
-        Some(PathBuf::from(py))
+        Some(bootstrap_python(&compare)?)
     };
 
     let load_before = load_average();
@@ -190,6 +184,29 @@ fn run(root: &Path, args: &[String]) -> Result<()> {
     std::fs::write(&out, json.pretty()).with_context(|| format!("writing {}", out.display()))?;
     eprintln!("bench-compare: wrote {}", out.display());
     Ok(())
+}
+
+/// Bootstraps `benches/compare/.venv` (`setup.sh`) and returns its python.
+fn bootstrap_python(compare: &Path) -> Result<PathBuf> {
+    eprintln!("bench-compare: bootstrapping benches/compare/.venv…");
+    let out = Command::new("bash")
+        .arg(compare.join("setup.sh"))
+        .stderr(Stdio::inherit())
+        .output()
+        .context("running benches/compare/setup.sh")?;
+    if !out.status.success() {
+        bail!("benches/compare/setup.sh failed ({})", out.status);
+    }
+    let py = String::from_utf8(out.stdout)?
+        .trim()
+        .lines()
+        .last()
+        .unwrap_or_default()
+        .to_string();
+    if py.is_empty() {
+        bail!("benches/compare/setup.sh printed no python path");
+    }
+    Ok(PathBuf::from(py))
 }
 
 /// Run a command whose stdout is JSON Lines; add each object (keyed by its "task") to `tasks`.

@@ -1,7 +1,8 @@
 //! `cargo xtask <task>`: workspace chores.
 //!
 //! - `report [--out DIR] [--quick]`: build the report (`report.rs`).
-//! - `bench-compare …`: benchmark comparisons (`bench_compare.rs`).
+//! - `bench-compare …`: benchmark comparisons (`bench_compare.rs`; `--scaling`: time against the
+//!   state dimension, `bench_compare/scaling.rs`).
 
 mod bench_compare;
 mod report;
