@@ -115,6 +115,12 @@ pub struct LinePlot {
     pub legend: Legend,
     /// Size in pixels.
     pub size: (u32, u32),
+    /// Logarithmic y axis (base 10): points with `y <= 0` are not drawn, ticks are labelled with
+    /// the values (decades when the range spans two or more).
+    pub log_y: bool,
+    /// At most this many x tick labels (plotters picks round values), integers printed without
+    /// decimals: `Some(k)` with `k` the number of integers in the range gives one label per integer.
+    pub x_labels: Option<usize>,
 }
 
 impl LinePlot {
@@ -131,6 +137,8 @@ impl LinePlot {
             equal_aspect: false,
             legend: Legend::UpperRight,
             size: (720, 380),
+            log_y: false,
+            x_labels: None,
         }
     }
     /// Adds a series drawn in `style`.
@@ -191,6 +199,16 @@ impl LinePlot {
         self.size = (w, h);
         self
     }
+    /// Uses a logarithmic (base 10) y axis; a fixed y range is given in data units.
+    pub fn log_y(mut self) -> Self {
+        self.log_y = true;
+        self
+    }
+    /// At most `k` x tick labels, integers printed without decimals (see [`LinePlot::x_labels`]).
+    pub fn x_labels(mut self, k: usize) -> Self {
+        self.x_labels = Some(k.max(2));
+        self
+    }
 
     /// Draws the plot.
     ///
@@ -198,12 +216,41 @@ impl LinePlot {
     /// [`ReportError::BadData`] when no series has a finite point and no ranges
     /// are given; [`ReportError::Plot`] when drawing fails.
     pub fn render(&self, id: &str, caption: &str) -> Result<Plot, ReportError> {
-        let all = self
+        // On a log axis the chart is drawn in (x, log10 y); the data file keeps the values.
+        let ty = |y: f64| {
+            if !self.log_y {
+                y
+            } else if y > 0.0 {
+                y.log10()
+            } else {
+                f64::NAN
+            }
+        };
+        let series: Vec<Series> = self
             .series
             .iter()
+            .map(|s| Series {
+                points: s.points.iter().map(|&(x, y)| (x, ty(y))).collect(),
+                ..s.clone()
+            })
+            .collect();
+        let markers: Vec<Marker> = self
+            .markers
+            .iter()
+            .map(|m| Marker {
+                at: (m.at.0, ty(m.at.1)),
+                ..m.clone()
+            })
+            .collect();
+        let y_range = self.y_range.map(|(lo, hi)| (ty(lo), ty(hi)));
+        if self.log_y && y_range.is_some_and(|(lo, hi)| !(lo.is_finite() && hi.is_finite())) {
+            return Err(bad(id, "a logarithmic y range must be positive"));
+        }
+        let all = series
+            .iter()
             .flat_map(|s| s.points.iter().copied())
-            .chain(self.markers.iter().map(|m| m.at));
-        let (mut xr, mut yr) = data_ranges(all, self.x_range, self.y_range)
+            .chain(markers.iter().map(|m| m.at));
+        let (mut xr, mut yr) = data_ranges(all, self.x_range, y_range)
             .ok_or_else(|| bad(id, "no finite point to draw and no ranges given"))?;
         if self.equal_aspect {
             let dims = plotting_dims(self.size, &self.title, id)?;
@@ -215,14 +262,16 @@ impl LinePlot {
             title: &self.title,
             x_label: &self.x_label,
             y_label: &self.y_label,
+            log_y: self.log_y,
+            x_labels: self.x_labels,
         };
         let svg = draw_cartesian(frame, xr, yr, (self.legend, 13), |chart| {
             let mut any_label = false;
-            for (i, s) in self.series.iter().enumerate() {
+            for (i, s) in series.iter().enumerate() {
                 let color = PALETTE[s.color.unwrap_or(i) % PALETTE.len()];
                 any_label |= draw_series(chart, s, color, xr, yr)?;
             }
-            draw_markers(chart, &self.markers, xr, yr)?;
+            draw_markers(chart, &markers, xr, yr)?;
             Ok(any_label)
         })?;
         let mut data = DataTable::new(&["series", "x", "y"]);
@@ -279,6 +328,8 @@ impl PhasePortrait {
             title: &self.title,
             x_label: &self.x_label,
             y_label: &self.y_label,
+            log_y: false,
+            x_labels: None,
         };
         let svg = draw_cartesian(frame, xr, yr, (Legend::UpperRight, 12), |chart| {
             let c = PALETTE[0];
@@ -581,6 +632,8 @@ impl CategoryMap {
             title: &self.title,
             x_label: &self.x_label,
             y_label: &self.y_label,
+            log_y: false,
+            x_labels: None,
         };
         let svg = draw_cartesian(frame, xr, yr, (Legend::UpperRight, 12), |chart| {
             let mut rects = Vec::new();
@@ -663,6 +716,8 @@ impl ArmDrawing {
             title: &self.title,
             x_label: "x (m)",
             y_label: "y (m)",
+            log_y: false,
+            x_labels: None,
         };
         let svg = draw_cartesian(frame, xr, yr, (Legend::LowerLeft, 11), |chart| {
             let n = self.frames.len();
@@ -760,6 +815,10 @@ struct Frame<'s> {
     title: &'s str,
     x_label: &'s str,
     y_label: &'s str,
+    /// The y coordinates are log10 of the values: label the ticks with the values.
+    log_y: bool,
+    /// At most this many x labels, integers without decimals.
+    x_labels: Option<usize>,
 }
 
 /// Draws a titled Cartesian chart with a light mesh, calls `draw` on it and,
@@ -780,6 +839,8 @@ where
         title,
         x_label,
         y_label,
+        log_y,
+        x_labels,
     } = frame;
     let mut svg = String::new();
     {
@@ -788,16 +849,33 @@ where
         let mut chart = builder(&root, title)
             .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
             .map_err(|e| perr(id, e))?;
-        chart
-            .configure_mesh()
-            .x_desc(x_label)
+        let log_label = |v: &f64| log_tick_label(*v);
+        let x_label_text = |v: &f64| {
+            if (v - v.round()).abs() < 1e-9 {
+                format!("{:.0}", v.round())
+            } else {
+                format!("{v:.1}")
+            }
+        };
+        let mut mesh = chart.configure_mesh();
+        mesh.x_desc(x_label)
             .y_desc(y_label)
             .label_style((FONT, 12))
             .axis_desc_style((FONT, 14))
             .light_line_style(RGBColor(238, 238, 238))
-            .bold_line_style(RGBColor(215, 215, 215))
-            .draw()
-            .map_err(|e| perr(id, e))?;
+            .bold_line_style(RGBColor(215, 215, 215));
+        if let Some(k) = x_labels {
+            mesh.x_labels(k).x_label_formatter(&x_label_text);
+        }
+        if log_y {
+            mesh.y_label_formatter(&log_label);
+            let decades = yr.1 - yr.0;
+            if decades >= 2.0 {
+                // about one label per decade: the "nice" steps of the log10 range are then 1
+                mesh.y_labels((decades.ceil() as usize + 1).min(12));
+            }
+        }
+        mesh.draw().map_err(|e| perr(id, e))?;
         let labelled = draw(&mut chart).map_err(|m| ReportError::Plot {
             plot: id.to_string(),
             message: m,
@@ -898,6 +976,30 @@ fn data_ranges(
 
 fn inside(p: (f64, f64), xr: (f64, f64), yr: (f64, f64)) -> bool {
     p.0 >= xr.0 && p.0 <= xr.1 && p.1 >= yr.0 && p.1 <= yr.1
+}
+
+/// The label of a tick at `v = log10(y)` on a logarithmic axis: `y` with two significant digits
+/// (`0.001`, `0.032`, `10`, `1e-6`, `3.2e5`).
+pub fn log_tick_label(v: f64) -> String {
+    let y = 10f64.powf(v);
+    if !y.is_finite() {
+        return String::new();
+    }
+    let k = v.round();
+    if (v - k).abs() < 1e-9 {
+        // a decade
+        return match k as i32 {
+            k @ -3..=-1 => format!("{:.*}", (-k) as usize, y),
+            k @ 0..=4 => format!("{:.0}", 10f64.powi(k)),
+            k => format!("1e{k}"),
+        };
+    }
+    if (1e-3..1e4).contains(&y) {
+        let decimals = (1 - y.log10().floor() as i32).max(0) as usize;
+        format!("{y:.decimals$}")
+    } else {
+        format!("{y:.1e}")
+    }
 }
 
 /// Draws one series; returns whether it added a legend entry.

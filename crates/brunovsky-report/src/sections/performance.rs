@@ -1,12 +1,16 @@
 //! Section 7: performance — the benchmark ratios that `cargo xtask bench-compare`
 //! writes to `target/bench-compare/results.json` (criterion benches, run
-//! back to back). The report never times anything itself: a speed claim comes
-//! only from that file, and when it is absent the section says so.
+//! back to back), and the time against the state dimension that
+//! `cargo xtask bench-compare --scaling` writes to `target/bench-compare/scaling.json`
+//! (a log-scale plot and a table, ours and SymPy's). The report never times anything
+//! itself: a speed claim comes only from those files, and when one is absent the
+//! section says how to produce it.
 
 use std::collections::BTreeSet;
 
 use serde_json::Value as J;
 
+use crate::plot::{LinePlot, Style};
 use crate::{BoxError, Cell, Options, Section, SectionSpec, Table};
 
 /// The section's place in the report.
@@ -19,7 +23,16 @@ pub const SPEC: SectionSpec = SectionSpec {
 /// Where the benchmark comparison is read from, relative to the workspace root.
 pub const RESULTS: &str = "target/bench-compare/results.json";
 
+/// Where the time-against-`n` comparison is read from, relative to the workspace root.
+pub const SCALING: &str = "target/bench-compare/scaling.json";
+
 fn build(opts: &Options, s: &mut Section) -> Result<(), BoxError> {
+    ratios(opts, s)?;
+    scaling(opts, s)
+}
+
+/// The ratios of `results.json`.
+fn ratios(opts: &Options, s: &mut Section) -> Result<(), BoxError> {
     s.prose(
         "The report never times anything itself. `cargo xtask bench-compare` runs each comparison back to \
          back on one machine (the Python references and the Rust side; the criterion benches live in \
@@ -242,6 +255,179 @@ fn objs(a: &[J]) -> Vec<&serde_json::Map<String, J>> {
     a.iter().filter_map(J::as_object).collect()
 }
 
+/// The time against `n` of `scaling.json` (schema `brunovsky-bench-compare-scaling/1`, described in
+/// `benches/compare/README.md`): a log-scale plot and a table.
+fn scaling(opts: &Options, s: &mut Section) -> Result<(), BoxError> {
+    s.heading("Scaling with the state dimension");
+    s.prose(
+        "`cargo xtask bench-compare --scaling` times, against the number of states n, the whole `brunovsky \
+         analyze` derivation (read the file, `Derivation::run`, the text) and SymPy's unsimplified derivation \
+         of the same quantities (brackets, det M, the involutivity brackets and their rank tests, L_f^k h, T, \
+         alpha, beta; `benches/compare/sympy_scaling.py`) on generated single-input systems in strict-feedback \
+         form (`brunovsky_plants::families`: `trig_chain`, `poly_chain`, `pendulum_chain`), both sides reading \
+         the same files, each sample in a fresh process under a wall-time cap; a family stops at its first n \
+         that reaches the cap.",
+    );
+    let path = opts.workspace_root.join(SCALING);
+    let text = match std::fs::read_to_string(&path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            s.note(&format!(
+                "No scaling results: `{SCALING}` does not exist in this checkout. Run the comparison (it takes \
+                 minutes: every n up to 12 of three families, SymPy capped at 60 s per n; `--max-n`, `--family` \
+                 and `--cap` make it shorter), then rebuild the report:"
+            ));
+            s.code("cargo xtask bench-compare --scaling\ncargo xtask report");
+            return Ok(());
+        }
+        Err(e) => return Err(format!("reading `{}`: {e}", path.display()).into()),
+    };
+    let json: J =
+        serde_json::from_str(&text).map_err(|e| format!("`{}` is not valid JSON: {e}", path.display()))?;
+    if json.get("schema").and_then(J::as_str) != Some("brunovsky-bench-compare-scaling/1") {
+        s.note(&format!(
+            "`{SCALING}` is not a `brunovsky-bench-compare-scaling/1` file; rerun `cargo xtask bench-compare --scaling`."
+        ));
+        return Ok(());
+    }
+    let get = |k: &str| json.get(k).map(scalar).unwrap_or_default();
+    let machine = json.get("machine");
+    let m = |k: &str| machine.and_then(|m| m.get(k)).map(scalar).unwrap_or_default();
+    let cap = json.get("cap_seconds").and_then(J::as_f64).unwrap_or(f64::NAN);
+    s.prose(&format!(
+        "From `{}`, on {} ({} threads; load average {} before, {} after); cap {} s per n and side. Times are \
+         medians of the samples; node counts are distinct DAG nodes of our expressions (`ad_f^(n-1) g` and `T` \
+         summed over their entries).",
+        get("command"),
+        m("cpu"),
+        m("threads_available"),
+        m("loadavg_before"),
+        m("loadavg_after"),
+        scalar(json.get("cap_seconds").unwrap_or(&J::Null)),
+    ));
+    let rows = json
+        .get("rows")
+        .and_then(J::as_array)
+        .map(Vec::as_slice)
+        .unwrap_or_default();
+    let mut families: Vec<String> = Vec::new();
+    for r in rows {
+        let f = r.get("family").map(scalar).unwrap_or_default();
+        if !families.contains(&f) {
+            families.push(f);
+        }
+    }
+    let num = |r: &J, k: &str| r.get(k).and_then(J::as_f64);
+    let points = |family: &str, key: &str| -> Vec<(f64, f64)> {
+        rows.iter()
+            .filter(|r| r.get("family").and_then(J::as_str) == Some(family))
+            .filter_map(|r| Some((num(r, "n")?, num(r, key)?)))
+            .collect()
+    };
+    let mut plot = LinePlot::new(
+        "Full derivation time against the number of states",
+        "n (states)",
+        "time (s), log scale",
+    )
+    .log_y()
+    .legend(crate::plot::Legend::UpperLeft)
+    .size(720, 440);
+    let (n_lo, n_hi) = rows
+        .iter()
+        .filter_map(|r| num(r, "n"))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), n| {
+            (a.min(n), b.max(n))
+        });
+    if n_lo.is_finite() {
+        plot = plot.x_labels((n_hi - n_lo) as usize + 1);
+    }
+    let mut any = false;
+    for (i, f) in families.iter().enumerate() {
+        let ours = points(f, "ours_seconds");
+        let sympy = points(f, "sympy_seconds");
+        any |= !ours.is_empty() || !sympy.is_empty();
+        plot = plot
+            .add_colored(&format!("{f}: brunovsky"), ours, Style::Line, i)
+            .add_colored(&format!("{f}: SymPy"), sympy, Style::Thin, i);
+    }
+    if any && cap.is_finite() && cap > 0.0 {
+        plot = plot.add_colored(
+            &format!("cap ({cap} s)"),
+            vec![(n_lo, cap), (n_hi, cap)],
+            Style::Reference,
+            6,
+        );
+    }
+    if any {
+        s.plot(plot.render(
+            "scaling",
+            "Time of the full feedback-linearization derivation against n (log scale): brunovsky (solid) and \
+             SymPy unsimplified (thin, dotted), one colour per family; a missing point timed out at the cap.",
+        )?);
+    } else {
+        s.note(&format!("`{SCALING}` holds no measured time."));
+    }
+    let mut t = Table::new(
+        "bench-compare-scaling",
+        "Time against n (from `cargo xtask bench-compare --scaling`)",
+        &[
+            "family",
+            "n",
+            "ours (s)",
+            "SymPy (s)",
+            "SymPy / ours",
+            "verdict, r",
+            "nodes ad_f^(n-1) g",
+            "nodes L_f^n h",
+            "nodes T",
+            "nodes alpha",
+            "nodes alpha (SymPy)",
+            "peak RSS (MiB)",
+        ],
+    );
+    let side = |r: &J, status: &str, seconds: &str| -> Cell {
+        match (r.get(status).and_then(J::as_str), num(r, seconds)) {
+            (Some("ok"), Some(x)) => Cell::sci(x, 3),
+            (Some("timeout"), _) => Cell::text(format!("> {cap} (cap)")),
+            (Some("not_run"), _) => Cell::text("not run"),
+            (Some(other), _) => Cell::text(other),
+            (None, _) => Cell::text(""),
+        }
+    };
+    let count = |r: &J, k: &str| num(r, k).map_or(Cell::text("-"), |x| Cell::num(x, 0));
+    for r in rows {
+        if r.get("ours_status").and_then(J::as_str) == Some("not_run")
+            && r.get("sympy_status").and_then(J::as_str) == Some("not_run")
+        {
+            continue;
+        }
+        let verdict = match r.get("verdict").and_then(J::as_str) {
+            Some("Linearizable") => "linearizable",
+            Some("LinearizableAwayFromSingularSet") => "away from the singular set",
+            Some("NotLinearizable") => "not linearizable",
+            _ => "-",
+        };
+        let rd = num(r, "relative_degree").map_or(String::new(), |x| format!(", r = {x}"));
+        t.row(vec![
+            Cell::text(r.get("family").map(scalar).unwrap_or_default()),
+            count(r, "n"),
+            side(r, "ours_status", "ours_seconds"),
+            side(r, "sympy_status", "sympy_seconds"),
+            num(r, "ratio").map_or(Cell::text("-"), ratio_cell),
+            Cell::text(format!("{verdict}{rd}")),
+            count(r, "ad_nodes"),
+            count(r, "lf_n_nodes"),
+            count(r, "t_nodes"),
+            count(r, "alpha_nodes"),
+            count(r, "sympy_alpha_nodes"),
+            num(r, "peak_rss_mib").map_or(Cell::text("-"), |x| Cell::num(x, 0)),
+        ]);
+    }
+    s.table(t);
+    s.attach("bench-compare-scaling", json);
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -281,6 +467,57 @@ mod tests {
     }
 
     #[test]
+    fn scaling_file_gives_a_log_plot_and_a_table() {
+        let root = std::env::temp_dir().join(format!("brunovsky-report-scaling-{}", std::process::id()));
+        std::fs::create_dir_all(root.join("target/bench-compare")).unwrap();
+        let j = serde_json::json!({
+            "schema": "brunovsky-bench-compare-scaling/1", "command": "cargo xtask bench-compare --scaling",
+            "cap_seconds": 60.0, "machine": {"cpu": "x", "threads_available": 2},
+            "rows": [
+                {"family": "trig_chain", "n": 3.0, "ours_status": "ok", "ours_seconds": 0.01, "sympy_status": "ok",
+                 "sympy_seconds": 0.5, "ratio": 50.0, "verdict": "Linearizable", "relative_degree": 3.0,
+                 "ad_nodes": 29.0, "lf_n_nodes": 30.0, "t_nodes": 26.0, "alpha_nodes": 31.0, "sympy_alpha_nodes": 32.0},
+                {"family": "trig_chain", "n": 4.0, "ours_status": "ok", "ours_seconds": 0.04, "sympy_status": "timeout",
+                 "sympy_seconds": null, "ratio": null},
+                {"family": "trig_chain", "n": 5.0, "ours_status": "not_run", "sympy_status": "not_run"}
+            ]
+        });
+        std::fs::write(root.join(SCALING), j.to_string()).unwrap();
+        let opts = Options {
+            quick: true,
+            workspace_root: root.clone(),
+        };
+        let mut s = Section::new("performance", "Performance");
+        scaling(&opts, &mut s).unwrap();
+        let _ = std::fs::remove_dir_all(&root);
+        let t = s.tables().find(|t| t.id == "bench-compare-scaling").unwrap();
+        assert_eq!(t.rows.len(), 2, "the not-run row is left out");
+        assert_eq!(t.rows[0][4].to_text(), "50.0");
+        assert_eq!(t.rows[1][3].to_text(), "> 60 (cap)");
+        assert_eq!(t.rows[0][5].to_text(), "linearizable, r = 3");
+        let p = s.plots().next().expect("a plot");
+        assert!(p.svg.contains("<svg"));
+        // the data file keeps the seconds, not their logarithms
+        assert!(
+            p.data
+                .rows
+                .iter()
+                .any(|row| matches!(row[2], crate::model::Value::Num(y) if y == 0.5))
+        );
+    }
+
+    #[test]
+    fn log_ticks_read_as_values() {
+        use crate::plot::log_tick_label;
+        assert_eq!(log_tick_label(-2.0), "0.01");
+        assert_eq!(log_tick_label(0.0), "1");
+        assert_eq!(log_tick_label(2.0), "100");
+        assert_eq!(log_tick_label(-6.0), "1e-6");
+        assert_eq!(log_tick_label(0.5f64.log10()), "0.50");
+        assert_eq!(log_tick_label(3.2e5f64.log10()), "3.2e5");
+    }
+
+    #[test]
     fn missing_file_says_how_to_make_it() {
         let opts = Options {
             quick: true,
@@ -291,7 +528,10 @@ mod tests {
         assert!(
             s.blocks
                 .iter()
-                .any(|b| matches!(b, crate::Block::Code(c) if c.contains("cargo xtask bench-compare")))
+                .any(|b| matches!(b, crate::Block::Code(c) if c.contains("cargo xtask bench-compare\n")))
         );
+        assert!(s.blocks.iter().any(
+            |b| matches!(b, crate::Block::Code(c) if c.contains("cargo xtask bench-compare --scaling"))
+        ));
     }
 }
