@@ -6,13 +6,27 @@
 //! * $[f, g] = \frac{\partial g}{\partial x} f - \frac{\partial f}{\partial x} g$;
 //! * $\mathrm{ad}_f^0 g = g$, $\mathrm{ad}_f^k g = [f, \mathrm{ad}_f^{k-1} g]$.
 //!
-//! Every result is passed through `Expr::simplify` so that chains stay small.
+//! Every result of moderate size is passed through `Expr::simplify` so that chains stay small
+//! (see [`TIDY_NODE_LIMIT`]).
 
 use brunovsky_sym::{Expr, Symbol};
 
-/// Brings an expression to the small canonical form used throughout the crate.
+/// Expressions with more DAG nodes than this are not simplified by the derivations: their
+/// expanded forms are larger than the shared DAG, and every decision on them is made by the
+/// randomized identity test, which needs no normal form.
+pub const TIDY_NODE_LIMIT: usize = 400;
+
+/// The expansion budget (monomial products per candidate form) of the derivations' simplify.
+pub const TIDY_BUDGET: usize = 4_000;
+
+/// Brings an expression to the small canonical form used throughout the crate
+/// (`Expr::simplify_within` [`TIDY_BUDGET`]), when it has at most [`TIDY_NODE_LIMIT`] DAG nodes; larger ones stay as
+/// they are.
 pub(crate) fn tidy(e: Expr) -> Expr {
-    e.simplify()
+    if e.node_count() > TIDY_NODE_LIMIT {
+        return e;
+    }
+    e.simplify_within(TIDY_BUDGET)
 }
 
 #[track_caller]
@@ -38,7 +52,12 @@ fn check_len(what: &str, got: usize, n: usize) {
 #[track_caller]
 pub fn lie_derivative(h: &Expr, field: &[Expr], states: &[Symbol]) -> Expr {
     check_len("the vector field", field.len(), states.len());
-    let mut acc = Expr::zero();
+    tidy(lie_derivative_raw(h, field, states))
+}
+
+/// $\sum_i \frac{\partial h}{\partial x_i} f_i$ as built, not simplified.
+fn lie_derivative_raw(h: &Expr, field: &[Expr], states: &[Symbol]) -> Expr {
+    let mut terms = Vec::with_capacity(states.len());
     for (x, fi) in states.iter().zip(field) {
         if fi.is_exact_zero() {
             continue;
@@ -47,9 +66,9 @@ pub fn lie_derivative(h: &Expr, field: &[Expr], states: &[Symbol]) -> Expr {
         if d.is_exact_zero() {
             continue;
         }
-        acc = acc + d * fi;
+        terms.push(d * fi);
     }
-    tidy(acc)
+    Expr::sum(terms)
 }
 
 /// The Jacobian-vector product $\frac{\partial v}{\partial x} w$ (component $i$
@@ -81,9 +100,11 @@ pub fn jacobian_times(v: &[Expr], w: &[Expr], states: &[Symbol]) -> Vec<Expr> {
 pub fn lie_bracket(f: &[Expr], g: &[Expr], states: &[Symbol]) -> Vec<Expr> {
     check_len("f", f.len(), states.len());
     check_len("g", g.len(), states.len());
-    let dg_f = jacobian_times(g, f, states);
-    let df_g = jacobian_times(f, g, states);
-    dg_f.into_iter().zip(df_g).map(|(a, b)| tidy(a - b)).collect()
+    // one simplification per entry, of the whole difference
+    g.iter()
+        .zip(f)
+        .map(|(gi, fi)| tidy(lie_derivative_raw(gi, f, states) - lie_derivative_raw(fi, g, states)))
+        .collect()
 }
 
 /// The chain $(\mathrm{ad}_f^0 g, \mathrm{ad}_f^1 g, \dots, \mathrm{ad}_f^k g)$ ($k+1$ fields).

@@ -367,7 +367,11 @@ impl ModularProgram {
                         (Step::Exp(ks), (num, den))
                     } else {
                         let kk: u64 = ks.iter().map(|k| 2 * k.1.unsigned_abs()).sum();
-                        let d = if *f == Func::Tan { (2 * kk, 2 * kk) } else { (kk, kk) };
+                        let d = if *f == Func::Tan {
+                            (2 * kk, 2 * kk)
+                        } else {
+                            (kk, kk)
+                        };
                         (Step::Trig(*f, lf.half_pi, ks), d)
                     }
                 }
@@ -411,7 +415,11 @@ impl ModularProgram {
     /// a denominator vanishes there. Symbols missing from `pt` read as zero.
     pub fn eval(&self, pt: &ModPoint) -> Result<Vec<u64>, Undefined> {
         let p = pt.prime;
-        let xs: Vec<u64> = self.symbols.iter().map(|s| pt.x.get(s).copied().unwrap_or(0)).collect();
+        let xs: Vec<u64> = self
+            .symbols
+            .iter()
+            .map(|s| pt.x.get(s).copied().unwrap_or(0))
+            .collect();
         let mut v: Vec<u64> = Vec::with_capacity(self.steps.len());
         for st in &self.steps {
             let r = match st {
@@ -526,12 +534,12 @@ mod tests {
             return false;
         }
         for p in [2u64, 3, 5, 7, 11, 13, 17, 19, 23, 29, 31, 37] {
-            if n % p == 0 {
+            if n.is_multiple_of(p) {
                 return n == p;
             }
         }
         let (mut d, mut r) = (n - 1, 0);
-        while d % 2 == 0 {
+        while d.is_multiple_of(2) {
             d /= 2;
             r += 1;
         }
@@ -600,7 +608,14 @@ mod tests {
 
     #[test]
     fn outside_the_class() {
-        for s in ["sqrt(x)", "ln(x)", "abs(x)", "sin(x*y)", "sin(x + 1)", "exp(x + pi)"] {
+        for s in [
+            "sqrt(x)",
+            "ln(x)",
+            "abs(x)",
+            "sin(x*y)",
+            "sin(x + 1)",
+            "exp(x + pi)",
+        ] {
             assert!(ModularProgram::new(&[parse(s).unwrap()]).is_none(), "{s}");
         }
         let float = Expr::float(0.1).unwrap() * Expr::sym("x");

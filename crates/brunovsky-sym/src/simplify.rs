@@ -41,6 +41,10 @@ thread_local! {
 /// [`Expr::simplify`] and [`Expr::is_zero`]: this many monomial products.
 pub const EXPANSION_BUDGET: usize = 60_000;
 
+/// [`Expr::simplify`] tries no expansion of an expression whose monomial bound
+/// ([`monomial_bound`]) is above this: such a form would be too long to read anyway.
+pub const SIMPLIFY_MONOMIALS: usize = 4_000;
+
 /// Runs `f` (which expands) allowing at most `products` products of monomials in
 /// [`mul_expanded`]; `None` when `f` ran out of them (its result is then discarded, so an
 /// expansion that would produce millions of monomials costs at most `products` steps).
@@ -670,6 +674,13 @@ impl Expr {
     /// assert_eq!(parse("x/(x*y + x)").unwrap().simplify(), parse("1/(y + 1)").unwrap());
     /// ```
     pub fn simplify(&self) -> Expr {
+        self.simplify_within(EXPANSION_BUDGET)
+    }
+
+    /// [`Expr::simplify`] with every candidate built under `products` monomial products (at
+    /// most [`EXPANSION_BUDGET`]) instead of the default budget.
+    pub fn simplify_within(&self, products: usize) -> Expr {
+        let budget = products.min(EXPANSION_BUDGET);
         let mut best = self.clone();
         let mut best_cost = cost(self);
         let mut consider = |c: Expr| {
@@ -682,20 +693,30 @@ impl Expr {
         // each candidate is built under its own expansion budget: a form whose expansion would
         // run into millions of monomials is skipped instead of built (the DAG form stays);
         // when even the bound on the monomial count is beyond the budget, nothing is tried
-        if monomial_bound(self) > EXPANSION_BUDGET {
+        if monomial_bound(self) > SIMPLIFY_MONOMIALS {
             return best;
         }
-        if let Some(ex) = within_budget(EXPANSION_BUDGET, || self.expand()) {
-            consider(ex);
+        // the rational normal form expands its numerator at least as far as `expand` does:
+        // when the expansion does not fit, neither does it
+        match within_budget(budget, || self.expand()) {
+            Some(ex) => consider(ex),
+            None => return best,
         }
-        let Some(r) = within_budget(EXPANSION_BUDGET, || Rationalizer::new(false).run(self)) else {
+        let Some(r) = within_budget(budget, || Rationalizer::new(false).run(self)) else {
             return best;
         };
         let den_inv = Expr::pow_rat(&r.den, Rational::MINUS_ONE);
         consider(Expr::product([r.num.clone(), den_inv.clone()]));
         consider(Expr::product([factor_content(&r.num), den_inv.clone()]));
+        // the trigonometric reduction is worth it when it shrinks the numerator: it may spend a
+        // few products per term of it, not the whole budget
+        let terms = match r.num.node() {
+            Node::Add(v) => v.len(),
+            _ => 1,
+        };
+        let reduce_budget = budget.min(1_000 + 20 * terms);
         for to_cos in [true, false] {
-            if let Some(n) = within_budget(EXPANSION_BUDGET, || trig_reduce(&r.num, to_cos)) {
+            if let Some(n) = within_budget(reduce_budget, || trig_reduce(&r.num, to_cos)) {
                 consider(Expr::product([n.clone(), den_inv.clone()]));
                 consider(Expr::product([factor_content(&n), den_inv.clone()]));
             }
