@@ -8,7 +8,7 @@ use serde_json::{Value, json};
 
 use crate::args;
 use crate::error::{CliError, Result};
-use crate::util::{Format, exprs_json, load, parse_expr_for};
+use crate::util::{Format, expr_json, exprs_json, load, parse_expr_for};
 
 /// Options of `analyze` (see `brunovsky analyze --help`).
 pub struct AnalyzeOpts<'a> {
@@ -205,7 +205,13 @@ fn values_at(d: &Derivation, region: &Region, x: &[f64]) -> Result<Value> {
     Ok(v)
 }
 
-/// The JSON form of a derivation (expressions as parseable strings).
+/// Node counts of the derived quantities (distinct DAG nodes).
+fn sizes_json(z: &brunovsky_lie::DerivationSizes) -> Value {
+    json!({"ad_last": z.ad_last, "Lf_n_h": z.lf_n, "T": z.t, "alpha": z.alpha, "beta": z.beta})
+}
+
+/// The JSON form of a derivation (expressions as parseable strings; `null` for one whose text
+/// would exceed `util::JSON_EXPR_CHARS`, with `sizes` and the let-bound `tuple_let` beside).
 pub fn json_of(d: &Derivation) -> Value {
     let lin = &d.linearizability;
     let c = &lin.controllability;
@@ -223,7 +229,7 @@ pub fn json_of(d: &Derivation) -> Value {
         "g": exprs_json(&d.system.g[0]),
         "ad": d.ad.iter().map(|v| exprs_json(v)).collect::<Vec<_>>(),
         "M": c.matrix.iter().map(|r| exprs_json(r)).collect::<Vec<_>>(),
-        "det_M": c.det.as_ref().map(|e| e.to_text()),
+        "det_M": c.det.as_ref().map(expr_json),
         "controllability_rank": c.region.generic_rank,
         "controllability_method": c.method.to_string(),
         "involutive": inv.involutive,
@@ -250,13 +256,26 @@ pub fn json_of(d: &Derivation) -> Value {
         "relative_degree": d.relative_degree.as_ref().map(|r| r.r),
         "relative_degree_undefined_at": d.relative_degree.as_ref().map(|r| r.undefined_at.clone()),
         "T": t.map(|t| exprs_json(&t.t)),
-        "alpha": t.map(|t| t.alpha.to_text()),
-        "alpha_expanded": t.map(|t| t.alpha.expand().to_text()),
-        "beta": t.map(|t| t.beta.to_text()),
+        "alpha": t.map(|t| expr_json(&t.alpha)),
+        "alpha_expanded": t.and_then(|t| t.alpha.expand_within(brunovsky_lie::derivation::EXPANDED_ALPHA_BUDGET)).map(|e| e.to_text()),
+        "beta": t.map(|t| expr_json(&t.beta)),
         "Tinv": t.and_then(|t| t.inverse.as_ref()).map(|inv| exprs_json(&inv.x)),
         "Tinv_z": t.and_then(|t| t.inverse.as_ref()).map(|inv| inv.z.iter().map(|s| s.name()).collect::<Vec<_>>()),
         "normal_form_holds": d.normal_form.as_ref().map(|n| n.holds),
         "round_trip_holds": d.round_trip.as_ref().map(|r| r.holds),
+        "sizes": sizes_json(&d.sizes()),
+        "tuple_let": t.map(|t| {
+            let mut q: Vec<Expr> = t.t.clone();
+            q.extend([t.alpha.clone(), t.beta.clone()]);
+            let form = brunovsky_sym::let_bind(&q, brunovsky_sym::LetOptions::default().prefix("w"));
+            let n = t.t.len();
+            json!({
+                "bindings": form.bindings.iter().map(|(s, e)| json!([s.name(), e.to_text()])).collect::<Vec<_>>(),
+                "T": form.results[..n].iter().map(|e| e.to_text()).collect::<Vec<_>>(),
+                "alpha": form.results[n].to_text(),
+                "beta": form.results[n + 1].to_text(),
+            })
+        }),
     })
 }
 

@@ -48,7 +48,21 @@ pub fn parse_expr_for(sys: &ControlAffine, arg: &str, text: &str) -> Result<Expr
 
 /// Expressions as a JSON list of parseable strings.
 pub fn exprs_json(es: &[Expr]) -> Value {
-    Value::Array(es.iter().map(|e| Value::String(e.to_text())).collect())
+    Value::Array(es.iter().map(expr_json).collect())
+}
+
+/// Expressions whose text would be longer than this are written as `null` in JSON (their
+/// size is in `sizes`, the tuple in the let-bound `tuple_let`).
+pub const JSON_EXPR_CHARS: usize = 100_000;
+
+/// One expression as its parseable text, or `null` when the text would exceed
+/// [`JSON_EXPR_CHARS`] characters.
+pub fn expr_json(e: &Expr) -> Value {
+    if brunovsky_sym::text_exceeds(e, JSON_EXPR_CHARS) {
+        Value::Null
+    } else {
+        Value::String(e.to_text())
+    }
 }
 
 /// Fails unless every parameter of `sys` has a number (`needed_for` says why).

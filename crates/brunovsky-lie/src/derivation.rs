@@ -1,7 +1,7 @@
 //! The whole feedback-linearization derivation of a single-input system in one
 //! value, with text and LaTeX renderings a reader can hold next to a textbook.
 
-use brunovsky_sym::Expr;
+use brunovsky_sym::{Expr, LetOptions, let_bind, text_exceeds};
 
 use crate::LieError;
 use crate::lie::ad_chain;
@@ -20,6 +20,38 @@ pub const ROUND_TRIP_TOL: f64 = 1e-8;
 
 /// How many failing points of each kind the text rendering lists (the counts are always printed).
 const LISTED: usize = 8;
+
+/// Sizes of the derived quantities in distinct DAG nodes (shared subexpressions once), so
+/// that growth with the state dimension is visible: $\mathrm{ad}_f^{n-1} g$ (all entries),
+/// $L_f^n h$, $T$ (all entries), $\alpha$, $\beta$ (`None` without a tuple).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct DerivationSizes {
+    /// $\mathrm{ad}_f^{n-1} g$.
+    pub ad_last: usize,
+    /// $L_f^n h$.
+    pub lf_n: Option<usize>,
+    /// $T = (h, \dots, L_f^{n-1} h)$.
+    pub t: Option<usize>,
+    /// $\alpha$.
+    pub alpha: Option<usize>,
+    /// $\beta$.
+    pub beta: Option<usize>,
+}
+
+impl DerivationSizes {
+    /// `ad_f^(n-1) g: N, L_f^n h: N, T: N, alpha: N, beta: N`.
+    pub fn to_text(&self) -> String {
+        let o = |v: Option<usize>| v.map_or("-".to_string(), |v| v.to_string());
+        format!(
+            "ad_f^(n-1) g: {}, L_f^n h: {}, T: {}, alpha: {}, beta: {}",
+            self.ad_last,
+            o(self.lf_n),
+            o(self.t),
+            o(self.alpha),
+            o(self.beta)
+        )
+    }
+}
 
 /// Every step of the derivation: conditions, output, relative degree, tuple, checks.
 #[derive(Debug, Clone)]
@@ -99,6 +131,18 @@ impl Derivation {
         })
     }
 
+    /// The sizes of the derived quantities, in distinct DAG nodes (see [`DerivationSizes`]).
+    pub fn sizes(&self) -> DerivationSizes {
+        let t = self.tuple.as_ref();
+        DerivationSizes {
+            ad_last: self.ad.last().map_or(0, |v| Expr::node_count_of(v)),
+            lf_n: t.map(|t| t.lf_n.node_count()),
+            t: t.map(|t| Expr::node_count_of(&t.t)),
+            alpha: t.map(|t| t.alpha.node_count()),
+            beta: t.map(|t| t.beta.node_count()),
+        }
+    }
+
     /// A plain-text rendering (expressions in `brunovsky-sym`'s text form; no floats
     /// except rounded failing points).
     pub fn to_text(&self) -> String {
@@ -127,11 +171,14 @@ impl Derivation {
             push(&mut s, format!("  {}", vec_text(row)));
         }
         if let Some(d) = &c.det {
-            push(&mut s, format!("det M = {d}"));
+            push(&mut s, format!("det M = {}", show(d)));
             if let Some(b) = c.det_bound.as_ref().filter(|b| *b != d) {
                 push(
                     &mut s,
-                    format!("det M = {b} with the system's parameter values (the decisions use these)"),
+                    format!(
+                        "det M = {} with the system's parameter values (the decisions use these)",
+                        show(b)
+                    ),
                 );
             }
         }
@@ -163,7 +210,10 @@ impl Derivation {
         if let Some((i, j, m)) = &inv.witness {
             push(
                 &mut s,
-                format!("minor with [ad_f^{i} g, ad_f^{j} g] (not identically zero): {m}"),
+                format!(
+                    "minor with [ad_f^{i} g, ad_f^{j} g] (not identically zero): {}",
+                    show(m)
+                ),
             );
         }
         push(
@@ -219,7 +269,7 @@ impl Derivation {
         }
         push(&mut s, String::new());
         push(&mut s, "-- linearizing output".into());
-        let found: Vec<String> = self.search.found.iter().map(|c| c.lambda.to_string()).collect();
+        let found: Vec<String> = self.search.found.iter().map(|c| show(&c.lambda)).collect();
         push(
             &mut s,
             format!(
@@ -229,7 +279,7 @@ impl Derivation {
             ),
         );
         if let (Some(h), Some(oc)) = (&self.output, &self.output_check) {
-            let vals: Vec<String> = oc.values.iter().map(|z| z.expr.to_string()).collect();
+            let vals: Vec<String> = oc.values.iter().map(|z| show(&z.expr)).collect();
             push(
                 &mut s,
                 format!(
@@ -242,7 +292,7 @@ impl Derivation {
         if let Some(rd) = &self.relative_degree {
             push(&mut s, String::new());
             push(&mut s, "-- relative degree".into());
-            let lg: Vec<String> = rd.lg_lf.iter().map(|z| z.expr.to_string()).collect();
+            let lg: Vec<String> = rd.lg_lf.iter().map(|z| show(&z.expr)).collect();
             push(&mut s, format!("L_g L_f^k h, k = 0..r-1: [{}]", lg.join(", ")));
             if !rd.zero_for_values.is_empty() {
                 push(
@@ -285,19 +335,52 @@ impl Derivation {
             push(&mut s, String::new());
             push(&mut s, "-- tuple".into());
             for (i, e) in t.t.iter().enumerate() {
-                push(&mut s, format!("z{} = T{} = {e}", i + 1, i + 1));
+                push(&mut s, format!("z{} = T{} = {}", i + 1, i + 1, show(e)));
             }
-            push(&mut s, format!("L_f^n h = {}", t.lf_n));
-            push(&mut s, format!("L_g L_f^(n-1) h = {}", t.lg_lf));
-            push(&mut s, format!("alpha = {}", t.alpha));
-            push(&mut s, format!("alpha (expanded) = {}", t.alpha.expand()));
-            push(&mut s, format!("beta = {}", t.beta));
+            push(&mut s, format!("L_f^n h = {}", show(&t.lf_n)));
+            push(&mut s, format!("L_g L_f^(n-1) h = {}", show(&t.lg_lf)));
+            push(&mut s, format!("alpha = {}", show(&t.alpha)));
+            match t.alpha.expand_within(EXPANDED_ALPHA_BUDGET) {
+                Some(e) if !text_exceeds(&e, SHOW_CHARS) => {
+                    push(&mut s, format!("alpha (expanded) = {}", e.to_text()))
+                }
+                Some(e) => push(
+                    &mut s,
+                    format!("alpha (expanded) = ({} monomials; too long to print)", terms(&e)),
+                ),
+                None => push(
+                    &mut s,
+                    format!(
+                        "alpha (expanded): not built (more than {EXPANDED_ALPHA_BUDGET} monomial products)"
+                    ),
+                ),
+            }
+            push(&mut s, format!("beta = {}", show(&t.beta)));
+            let mut quantities: Vec<Expr> = t.t.clone();
+            quantities.extend([t.lf_n.clone(), t.alpha.clone(), t.beta.clone()]);
+            if quantities.iter().any(|e| text_exceeds(e, SHOW_CHARS)) {
+                let mut labels: Vec<String> = (1..=t.t.len()).map(|i| format!("T{i}")).collect();
+                labels.extend(["L_f^n h".to_string(), "alpha".into(), "beta".into()]);
+                let labels: Vec<&str> = labels.iter().map(String::as_str).collect();
+                let form = let_bind(&quantities, LetOptions::default().prefix("w"));
+                push(
+                    &mut s,
+                    format!(
+                        "T, L_f^n h, alpha, beta with shared subexpressions named once ({} bindings):",
+                        form.bindings.len()
+                    ),
+                );
+                for l in form.to_text_labeled(&labels).lines() {
+                    push(&mut s, format!("  {l}"));
+                }
+            }
             push(&mut s, format!("A_c = {:?}", matrix_rows(&t.a_c)));
             push(&mut s, format!("B_c = {:?}", t.b_c.iter().collect::<Vec<_>>()));
+            push(&mut s, format!("size (DAG nodes): {}", self.sizes().to_text()));
             match &t.inverse {
                 Some(inv) => {
                     for (x, e) in t.states.iter().zip(&inv.x) {
-                        push(&mut s, format!("{x} = {e}"));
+                        push(&mut s, format!("{x} = {}", show(e)));
                     }
                     let conds: Vec<String> = inv.conditions().iter().map(|c| c.to_string()).collect();
                     push(
@@ -348,7 +431,7 @@ impl Derivation {
         let c = &self.linearizability.controllability;
         line(&mut s, format!("M &= {}", matrix_latex(&c.matrix)));
         if let Some(d) = &c.det {
-            line(&mut s, format!("\\det M &= {}", d.to_latex()));
+            line(&mut s, format!("\\det M &= {}", show_latex(d)));
             if let Some(b) = c.det_bound.as_ref().filter(|b| *b != d) {
                 line(
                     &mut s,
@@ -389,16 +472,34 @@ impl Derivation {
             line(&mut s, format!("r &= {}", rd.r));
         }
         if let Some(t) = &self.tuple {
-            line(&mut s, format!("T(x) &= {}", vec_latex(&t.t)));
-            line(&mut s, format!("\\alpha(x) &= {}", t.alpha.to_latex()));
-            line(
-                &mut s,
-                format!(
-                    "\\alpha(x) &= {} \\quad \\text{{(expanded)}}",
-                    t.alpha.expand().to_latex()
-                ),
-            );
-            line(&mut s, format!("\\beta(x) &= {}", t.beta.to_latex()));
+            let mut quantities: Vec<Expr> = t.t.clone();
+            quantities.extend([t.alpha.clone(), t.beta.clone()]);
+            if quantities.iter().any(|e| text_exceeds(e, SHOW_CHARS)) {
+                // shared subexpressions named once: w_1, w_2, ...
+                let form = let_bind(&quantities, LetOptions::default().prefix("w"));
+                for (name, body) in &form.bindings {
+                    line(
+                        &mut s,
+                        format!("{} &= {}", Expr::symbol(name).to_latex(), body.to_latex()),
+                    );
+                }
+                let n = t.t.len();
+                line(&mut s, format!("T(x) &= {}", vec_latex(&form.results[..n])));
+                line(&mut s, format!("\\alpha(x) &= {}", form.results[n].to_latex()));
+                line(&mut s, format!("\\beta(x) &= {}", form.results[n + 1].to_latex()));
+            } else {
+                line(&mut s, format!("T(x) &= {}", vec_latex(&t.t)));
+                line(&mut s, format!("\\alpha(x) &= {}", t.alpha.to_latex()));
+                if let Some(e) = t.alpha.expand_within(EXPANDED_ALPHA_BUDGET)
+                    && !text_exceeds(&e, SHOW_CHARS)
+                {
+                    line(
+                        &mut s,
+                        format!("\\alpha(x) &= {} \\quad \\text{{(expanded)}}", e.to_latex()),
+                    );
+                }
+                line(&mut s, format!("\\beta(x) &= {}", t.beta.to_latex()));
+            }
             if let Some(inv) = &t.inverse {
                 line(&mut s, format!("T^{{-1}}(z) &= {}", vec_latex(&inv.x)));
             }
@@ -407,20 +508,55 @@ impl Derivation {
     }
 }
 
+/// Expressions whose text is longer than this are shown by their size (and the tuple in its
+/// let-bound form) instead of as a tree.
+pub const SHOW_CHARS: usize = 2_000;
+
+/// The expansion budget (monomial products) of the printed `alpha (expanded)`.
+pub const EXPANDED_ALPHA_BUDGET: usize = 20_000;
+
+/// `e` as text when it is at most [`SHOW_CHARS`] long, else its size.
+fn show(e: &Expr) -> String {
+    if text_exceeds(e, SHOW_CHARS) {
+        format!(
+            "<{} DAG nodes, {} tokens as a tree>",
+            e.node_count(),
+            e.tree_size()
+        )
+    } else {
+        e.to_text()
+    }
+}
+
+fn show_latex(e: &Expr) -> String {
+    if text_exceeds(e, SHOW_CHARS) {
+        format!("\\langle\\text{{{} DAG nodes}}\\rangle", e.node_count())
+    } else {
+        e.to_latex()
+    }
+}
+
+fn terms(e: &Expr) -> usize {
+    match e.node() {
+        brunovsky_sym::Node::Add(v) => v.len(),
+        _ => 1,
+    }
+}
+
 fn vec_text(v: &[Expr]) -> String {
-    let parts: Vec<String> = v.iter().map(|e| e.to_string()).collect();
+    let parts: Vec<String> = v.iter().map(show).collect();
     format!("[{}]", parts.join(", "))
 }
 
 fn vec_latex(v: &[Expr]) -> String {
-    let parts: Vec<String> = v.iter().map(|e| e.to_latex()).collect();
+    let parts: Vec<String> = v.iter().map(show_latex).collect();
     format!("\\begin{{bmatrix}} {} \\end{{bmatrix}}", parts.join(" \\\\ "))
 }
 
 fn matrix_latex(rows: &[Vec<Expr>]) -> String {
     let rs: Vec<String> = rows
         .iter()
-        .map(|r| r.iter().map(|e| e.to_latex()).collect::<Vec<_>>().join(" & "))
+        .map(|r| r.iter().map(show_latex).collect::<Vec<_>>().join(" & "))
         .collect();
     format!("\\begin{{bmatrix}} {} \\end{{bmatrix}}", rs.join(" \\\\ "))
 }

@@ -59,7 +59,7 @@ pub mod zero_dynamics;
 
 pub use compiled::CompiledTuple;
 pub use controllability::{ControllabilityReport, controllability};
-pub use derivation::Derivation;
+pub use derivation::{Derivation, DerivationSizes};
 pub use distribution::{
     Bracket, Distribution, InvolutivityFailure, InvolutivityReport, RegionRank, SymbolicRank, symbolic_rank,
 };

@@ -84,8 +84,14 @@ impl Expr {
     }
     /// The number of distinct nodes of the DAG under `self` (shared subexpressions count once).
     pub fn node_count(&self) -> usize {
+        Expr::node_count_of(std::slice::from_ref(self))
+    }
+
+    /// The number of distinct nodes of the DAG under all of `exprs` (a node shared by several
+    /// of them counts once).
+    pub fn node_count_of(exprs: &[Expr]) -> usize {
         let mut seen = HashSet::new();
-        let mut stack = vec![self];
+        let mut stack: Vec<&Expr> = exprs.iter().collect();
         while let Some(e) = stack.pop() {
             if seen.insert(e.ptr()) {
                 stack.extend(e.children().iter());

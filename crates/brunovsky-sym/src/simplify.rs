@@ -299,6 +299,15 @@ impl Expr {
     pub fn expand(&self) -> Expr {
         Expander::new(false).run(self)
     }
+
+    /// [`Expr::expand`] within `products` monomial products: `None` when the expansion would
+    /// need more (a large derived expression has far more monomials than DAG nodes).
+    pub fn expand_within(&self, products: usize) -> Option<Expr> {
+        if monomial_bound(self) > products.saturating_mul(4) {
+            return None;
+        }
+        within_budget(products, || self.expand())
+    }
 }
 
 // ------------------------------------------------------------------------------------------------
