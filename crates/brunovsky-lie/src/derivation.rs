@@ -340,7 +340,13 @@ impl Derivation {
             push(&mut s, format!("L_f^n h = {}", show(&t.lf_n)));
             push(&mut s, format!("L_g L_f^(n-1) h = {}", show(&t.lg_lf)));
             push(&mut s, format!("alpha = {}", show(&t.alpha)));
-            match t.alpha.expand_within(EXPANDED_ALPHA_BUDGET) {
+            // the expansion of an alpha too long to print is longer still: not tried
+            let expanded = if text_exceeds(&t.alpha, SHOW_CHARS) {
+                None
+            } else {
+                t.alpha.expand_within(EXPANDED_ALPHA_BUDGET)
+            };
+            match expanded {
                 Some(e) if !text_exceeds(&e, SHOW_CHARS) => {
                     push(&mut s, format!("alpha (expanded) = {}", e.to_text()))
                 }

@@ -14,7 +14,7 @@ use brunovsky_sym::{Expr, Symbol};
 /// Expressions with more DAG nodes than this are not simplified by the derivations: their
 /// expanded forms are larger than the shared DAG, and every decision on them is made by the
 /// randomized identity test, which needs no normal form.
-pub const TIDY_NODE_LIMIT: usize = 400;
+pub const TIDY_NODE_LIMIT: usize = 200;
 
 /// The expansion budget (monomial products per candidate form) of the derivations' simplify.
 pub const TIDY_BUDGET: usize = 4_000;
