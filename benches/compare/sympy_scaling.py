@@ -25,8 +25,9 @@ simplification (no `simplify`, no `expand`: SymPy's automatic evaluation only), 
 
 Zero tests (det M, the minors, the augmented determinants, L_g L_f^k h): structural first (the
 expression is SymPy's 0 after automatic evaluation); otherwise the expression is evaluated at 3
-seeded random points of the box [-2, 2]^n (the CLI's default region) with 30 digits, and called
-zero when every |value| < 1e-20 (the counts of each kind are reported). `Matrix.rank()` is not used:
+seeded random points of the box [-2, 2]^n (the CLI's default region), substituted as 30-digit
+Floats, and called zero when every |value| < 1e-20 (the counts of each kind are reported; see
+`ZeroTest`). `Matrix.rank()` is not used:
 it simplifies entries (slow) and can still miss an unsimplified zero.
 
 Each sample runs in a forked child (SymPy's cache cleared first), killed after --cap seconds
@@ -45,6 +46,7 @@ Prints one JSON object per line (JSON Lines), one per (family, n):
 
 import argparse
 import json
+import math
 import multiprocessing as mp
 import os
 import platform
@@ -114,26 +116,48 @@ def load(path):
 
 
 class ZeroTest:
-    """Structural zero test, then sampled evaluation at seeded random points (counted)."""
+    """Structural zero test, then sampled evaluation at seeded random points (counted).
+
+    The sample points are 30-digit Floats substituted with `xreplace`: SymPy's automatic evaluation
+    then computes the value in one bottom-up pass at 30 digits. (`N(e, 30, subs=...)` gives the same
+    decisions but re-evaluates with rising precision when terms cancel, as in det M = 1: 4 s instead
+    of 0.13 s for trig_chain n = 5.) A value that is not a finite number (a pole at the point) leaves
+    the point undecided; an expression no point decides counts as non-zero.
+    """
 
     def __init__(self, x, seed=1):
         rng = random.Random(seed)
         lo, hi = BOX
         self.points = [
-            {xi: sp.Rational(rng.randint(lo * 1000, hi * 1000), 1000) for xi in x} for _ in range(ZERO_POINTS)
+            {xi: sp.Float(sp.Rational(rng.randint(lo * 1000, hi * 1000), 1000), ZERO_DIGITS) for xi in x}
+            for _ in range(ZERO_POINTS)
         ]
         self.structural = 0
         self.sampled = 0
+        self.undecided = 0
 
     def __call__(self, e):
         if e == 0:
             self.structural += 1
             return True
         self.sampled += 1
+        decided = False
         for pt in self.points:
-            v = sp.N(e, ZERO_DIGITS, subs=pt)
-            if not (abs(v) < ZERO_TOL):
+            v = e.xreplace(pt)
+            if not v.is_Number:
+                v = sp.N(v, ZERO_DIGITS)
+            try:
+                a = abs(complex(v))
+            except (TypeError, ValueError):
+                continue
+            if not math.isfinite(a):
+                continue
+            decided = True
+            if a >= ZERO_TOL:
                 return False
+        if not decided:
+            self.undecided += 1
+            return False
         return True
 
 
@@ -195,7 +219,11 @@ def derive(x, f, g, h):
         "T": t,
         "alpha": alpha,
         "beta": beta,
-        "zero_tests": {"structural": is_zero.structural, "sampled": is_zero.sampled},
+        "zero_tests": {
+            "structural": is_zero.structural,
+            "sampled": is_zero.sampled,
+            "undecided": is_zero.undecided,
+        },
     }
 
 
