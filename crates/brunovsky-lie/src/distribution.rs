@@ -24,7 +24,7 @@ use std::collections::BTreeMap;
 
 use brunovsky_sym::{Expr, Symbol};
 
-use crate::lie::{determinant, lie_bracket, submatrix, subsets};
+use crate::lie::{BracketTable, determinant, submatrix, subsets};
 use crate::numeric::{
     NumFn, PointRank, RankInfo, RankTolerance, equilibration_scales, numeric_rank, numeric_rank_scaled,
 };
@@ -312,12 +312,13 @@ impl Distribution {
         let n = self.states.len();
         let k = self.fields.len();
         let mut brackets = vec![];
+        let mut table = BracketTable::new(self.fields.clone(), self.states.clone());
         for i in 0..k {
             for j in i + 1..k {
                 brackets.push(Bracket {
                     i,
                     j,
-                    field: lie_bracket(&self.fields[i], &self.fields[j], &self.states),
+                    field: table.bracket(i, j),
                     in_span: None,
                 });
             }

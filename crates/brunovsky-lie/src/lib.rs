@@ -65,7 +65,9 @@ pub use distribution::{
 };
 pub use error::LieError;
 pub use inverse::{ClosedFormInverse, NewtonOptions, NewtonSolution, SolveStep, solve_closed_form};
-pub use lie::{LieChain, ad_chain, determinant, jacobian_of, jacobian_times, lie_bracket, lie_derivative};
+pub use lie::{
+    BracketTable, LieChain, ad_chain, determinant, jacobian_of, jacobian_times, lie_bracket, lie_derivative,
+};
 pub use linearizability::{FailReason, FailingPoint, LinearizabilityReport, Verdict, check_linearizability};
 pub use method::{Method, ZeroCheck};
 pub use numeric::{

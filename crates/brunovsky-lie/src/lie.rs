@@ -107,18 +107,96 @@ pub fn lie_bracket(f: &[Expr], g: &[Expr], states: &[Symbol]) -> Vec<Expr> {
         .collect()
 }
 
+/// $\frac{\partial v}{\partial x}$ of a field (rows = entries), one derivative memo per state
+/// shared across the entries, not simplified.
+fn raw_jacobian(v: &[Expr], states: &[Symbol]) -> Vec<Vec<Expr>> {
+    brunovsky_sym::jacobian(v, states)
+}
+
+/// $J w$ entry by entry: $\sum_k J_{rk} w_k$ (zero terms skipped), as [`lie_derivative`] builds it.
+fn jacobian_apply(j: &[Vec<Expr>], w: &[Expr]) -> Vec<Expr> {
+    j.iter()
+        .map(|row| {
+            Expr::sum(
+                row.iter()
+                    .zip(w)
+                    .filter(|(d, wk)| !d.is_exact_zero() && !wk.is_exact_zero())
+                    .map(|(d, wk)| d * wk)
+                    .collect::<Vec<_>>(),
+            )
+        })
+        .collect()
+}
+
+/// Lie brackets of pairs of fields, each field's Jacobian computed once and kept: a bracket
+/// is then $J_g f - J_f g$, products and sums only. Gives the same expressions as
+/// [`lie_bracket`] (the derivatives are the same hash-consed nodes).
+#[derive(Debug, Clone)]
+pub struct BracketTable {
+    states: Vec<Symbol>,
+    fields: Vec<Vec<Expr>>,
+    jac: Vec<Option<Vec<Vec<Expr>>>>,
+}
+
+impl BracketTable {
+    /// A table over `fields` in coordinates `states`.
+    ///
+    /// # Panics
+    /// When a field does not have one entry per state.
+    #[track_caller]
+    pub fn new(fields: Vec<Vec<Expr>>, states: Vec<Symbol>) -> Self {
+        for v in &fields {
+            check_len("a field", v.len(), states.len());
+        }
+        let jac = vec![None; fields.len()];
+        BracketTable { states, fields, jac }
+    }
+
+    /// Appends a field; returns its index.
+    ///
+    /// # Panics
+    /// When the field does not have one entry per state.
+    #[track_caller]
+    pub fn push(&mut self, v: Vec<Expr>) -> usize {
+        check_len("a field", v.len(), self.states.len());
+        self.fields.push(v);
+        self.jac.push(None);
+        self.fields.len() - 1
+    }
+
+    /// The field at index `i`.
+    pub fn field(&self, i: usize) -> &[Expr] {
+        &self.fields[i]
+    }
+
+    fn jacobian(&mut self, i: usize) -> &[Vec<Expr>] {
+        if self.jac[i].is_none() {
+            self.jac[i] = Some(raw_jacobian(&self.fields[i], &self.states));
+        }
+        self.jac[i].as_deref().expect("just computed")
+    }
+
+    /// $[v_i, v_j] = \frac{\partial v_j}{\partial x} v_i - \frac{\partial v_i}{\partial x} v_j$, each entry simplified.
+    pub fn bracket(&mut self, i: usize, j: usize) -> Vec<Expr> {
+        let a = jacobian_apply(&self.jacobian(j).to_vec(), &self.fields[i]);
+        let b = jacobian_apply(&self.jacobian(i).to_vec(), &self.fields[j]);
+        a.into_iter().zip(b).map(|(x, y)| tidy(x - y)).collect()
+    }
+}
+
 /// The chain $(\mathrm{ad}_f^0 g, \mathrm{ad}_f^1 g, \dots, \mathrm{ad}_f^k g)$ ($k+1$ fields).
 ///
 /// # Panics
 /// When `f` or `g` does not have one entry per state.
 #[track_caller]
 pub fn ad_chain(f: &[Expr], g: &[Expr], k: usize, states: &[Symbol]) -> Vec<Vec<Expr>> {
-    let mut out = vec![g.iter().cloned().map(tidy).collect::<Vec<_>>()];
+    let mut table = BracketTable::new(vec![f.to_vec()], states.to_vec());
+    let mut last = table.push(g.iter().cloned().map(tidy).collect());
     for _ in 0..k {
-        let next = lie_bracket(f, out.last().expect("non-empty"), states);
-        out.push(next);
+        let next = table.bracket(0, last);
+        last = table.push(next);
     }
-    out
+    (1..=last).map(|i| table.field(i).to_vec()).collect()
 }
 
 /// Memoized Lie derivatives of one function $h$ along a drift $f$:

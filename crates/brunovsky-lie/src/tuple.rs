@@ -101,10 +101,19 @@ pub struct NormalFormCheck {
     pub method: Method,
 }
 
+/// The work bound of [`FeedbackLinearization::check_round_trip`]: sample points times DAG
+/// nodes of $T$ and $\partial T / \partial x$.
+pub const ROUND_TRIP_WORK: usize = 4_000_000;
+
+/// The fewest points [`FeedbackLinearization::check_round_trip`] checks (all of a smaller sample).
+pub const ROUND_TRIP_MIN_POINTS: usize = 48;
+
 /// The sampled check $T^{-1}(T(x)) = x$ over a region.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RoundTripCheck {
-    /// Number of points.
+    /// Number of points: the region's sample, or every k-th of it when the sample times the
+    /// size of $T$ and its Jacobian exceeds [`ROUND_TRIP_WORK`] (never fewer than
+    /// [`ROUND_TRIP_MIN_POINTS`]).
     pub points: usize,
     /// Largest $\|T^{-1}_{\text{closed}}(T(x)) - x\|_\infty / (1 + \|x\|_\infty)$ (when a closed form exists).
     pub closed_form_max_error: Option<f64>,
@@ -280,7 +289,13 @@ impl FeedbackLinearization {
         let mut newton_max = 0.0f64;
         let mut newton_failures = vec![];
         let opts = NewtonOptions::default();
-        for x in &sample.points {
+        // every point costs Newton iterations over T and its Jacobian: at most
+        // ROUND_TRIP_WORK DAG-node evaluations in all, spread evenly over the sample
+        let size = Expr::node_count_of(&self.jacobian.concat()) + Expr::node_count_of(&self.t);
+        let max_points = (ROUND_TRIP_WORK / size.max(1)).max(ROUND_TRIP_MIN_POINTS);
+        let stride = sample.points.len().div_ceil(max_points).max(1);
+        let points: Vec<&Vec<f64>> = sample.points.iter().step_by(stride).collect();
+        for x in points.iter().copied() {
             let z = t.eval_vec(x);
             if let Some(c) = closed.as_mut() {
                 let xh = c.eval_vec(&z);
@@ -310,7 +325,7 @@ impl FeedbackLinearization {
         closed_failures.truncate(MAX_LISTED_POINTS);
         let holds = newton_failure_count == 0 && closed_failures.is_empty();
         Ok(RoundTripCheck {
-            points: sample.points.len(),
+            points: points.len(),
             closed_form_max_error: closed_max,
             newton_max_error: newton_max,
             newton_failures,
