@@ -158,6 +158,16 @@ fn in_denominator(e: &Expr, v: &Symbol) -> bool {
     }
 }
 
+/// A Newton step of at most this times $1 + \|x\|_\infty$ that no damping makes decrease the
+/// residual means $x$ is a root to rounding (about 500 ulp of $x$).
+pub const STEP_AT_ROUNDING: f64 = 1e-13;
+
+/// Iterations of the direct attempt of [`NewtonMaps::solve_continued`] before it continues.
+pub const DIRECT_ITERATIONS: usize = 12;
+
+/// Steps of the continuation of [`NewtonMaps::solve_continued`].
+pub const CONTINUATION_STEPS: usize = 8;
+
 /// Options of Newton's method for $T(x) = z$.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NewtonOptions {
@@ -290,6 +300,18 @@ impl NewtonMaps {
                 step *= 0.5;
             }
             if !accepted {
+                // no step decreases the residual: at a root to rounding when the full Newton
+                // step is already at the rounding level of x (the residual's own floor is then
+                // eps times the size of T's terms, which may exceed tol (1 + |z|))
+                let xn = x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+                let dn = dx.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+                if dn <= STEP_AT_ROUNDING * (1.0 + xn) {
+                    return Ok(NewtonSolution {
+                        x,
+                        iterations: it + 1,
+                        residual: rn,
+                    });
+                }
                 break;
             }
         }
@@ -298,6 +320,43 @@ impl NewtonMaps {
             x,
             residual: rn,
             iterations: opts.max_iterations,
+        })
+    }
+
+    /// [`NewtonMaps::solve`] from `guess`, first directly with at most
+    /// [`DIRECT_ITERATIONS`] iterations, then (when that fails to converge) by continuation:
+    /// $z_k = T(\text{guess}) + \frac{k}{K} (z - T(\text{guess}))$, $k = 1..K$ with
+    /// [`CONTINUATION_STEPS`] steps, each solved from the previous solution. The same
+    /// convergence test; the last error when a step fails.
+    pub(crate) fn solve_continued(
+        &mut self,
+        z: &[f64],
+        guess: &[f64],
+        opts: &NewtonOptions,
+    ) -> Result<NewtonSolution, LieError> {
+        let direct = NewtonOptions {
+            max_iterations: opts.max_iterations.min(DIRECT_ITERATIONS),
+            ..*opts
+        };
+        match self.solve(z, guess, &direct) {
+            Err(LieError::NewtonDidNotConverge { .. }) => {}
+            other => return other,
+        }
+        let z0 = self.t.eval_vec(guess);
+        let mut x = guess.to_vec();
+        let mut last = None;
+        for k in 1..=CONTINUATION_STEPS {
+            let s = k as f64 / CONTINUATION_STEPS as f64;
+            let zk: Vec<f64> = z0.iter().zip(z).map(|(a, b)| a + s * (b - a)).collect();
+            let sol = self.solve(&zk, &x, opts)?;
+            x = sol.x.clone();
+            last = Some(sol);
+        }
+        last.ok_or(LieError::NewtonDidNotConverge {
+            z: z.to_vec(),
+            x,
+            residual: f64::NAN,
+            iterations: 0,
         })
     }
 

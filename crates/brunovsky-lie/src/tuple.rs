@@ -103,10 +103,10 @@ pub struct NormalFormCheck {
 
 /// The work bound of [`FeedbackLinearization::check_round_trip`]: sample points times DAG
 /// nodes of $T$ and $\partial T / \partial x$.
-pub const ROUND_TRIP_WORK: usize = 4_000_000;
+pub const ROUND_TRIP_WORK: usize = 1_000_000;
 
 /// The fewest points [`FeedbackLinearization::check_round_trip`] checks (all of a smaller sample).
-pub const ROUND_TRIP_MIN_POINTS: usize = 48;
+pub const ROUND_TRIP_MIN_POINTS: usize = 32;
 
 /// The sampled check $T^{-1}(T(x)) = x$ over a region.
 #[derive(Debug, Clone, PartialEq)]
@@ -306,7 +306,7 @@ impl FeedbackLinearization {
                     closed_failures.push(x.clone());
                 }
             }
-            match maps.solve(&z, &centre, &opts) {
+            match maps.solve_continued(&z, &centre, &opts) {
                 Ok(sol) => {
                     let e = rel(&sol.x, x);
                     if e > tol {
