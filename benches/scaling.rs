@@ -32,7 +32,7 @@ fn scaling(c: &mut Criterion) {
     g.sample_size(10)
         .sampling_mode(SamplingMode::Flat)
         .warm_up_time(Duration::from_millis(500))
-        .measurement_time(Duration::from_secs(5));
+        .measurement_time(Duration::from_secs(10));
     for n in sizes() {
         let sys = load_family(Family::TrigChain, n).expect("a generated system");
         let region = Region::new(vec![(-2.0, 2.0); n])
