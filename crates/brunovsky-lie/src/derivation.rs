@@ -523,19 +523,22 @@ pub const EXPANDED_ALPHA_BUDGET: usize = 20_000;
 
 /// `e` as text when it is at most [`SHOW_CHARS`] long, else its size.
 fn show(e: &Expr) -> String {
-    if text_exceeds(e, SHOW_CHARS) {
-        format!(
-            "<{} DAG nodes, {} tokens as a tree>",
-            e.node_count(),
-            e.tree_size()
-        )
+    if too_long(e) {
+        format!("<{} DAG nodes>", e.node_count())
     } else {
         e.to_text()
     }
 }
 
+/// `true` when `e` prints longer than [`SHOW_CHARS`]: a DAG of more than `2 * SHOW_CHARS`
+/// nodes always does (every node adds a character, or has two children that do), which saves
+/// the length estimate on large expressions.
+fn too_long(e: &Expr) -> bool {
+    e.node_count() > 2 * SHOW_CHARS || text_exceeds(e, SHOW_CHARS)
+}
+
 fn show_latex(e: &Expr) -> String {
-    if text_exceeds(e, SHOW_CHARS) {
+    if too_long(e) {
         format!("\\langle\\text{{{} DAG nodes}}\\rangle", e.node_count())
     } else {
         e.to_latex()

@@ -169,17 +169,19 @@ impl BracketTable {
         &self.fields[i]
     }
 
-    fn jacobian(&mut self, i: usize) -> &[Vec<Expr>] {
+    fn ensure_jacobian(&mut self, i: usize) {
         if self.jac[i].is_none() {
             self.jac[i] = Some(raw_jacobian(&self.fields[i], &self.states));
         }
-        self.jac[i].as_deref().expect("just computed")
     }
 
     /// $[v_i, v_j] = \frac{\partial v_j}{\partial x} v_i - \frac{\partial v_i}{\partial x} v_j$, each entry simplified.
     pub fn bracket(&mut self, i: usize, j: usize) -> Vec<Expr> {
-        let a = jacobian_apply(&self.jacobian(j).to_vec(), &self.fields[i]);
-        let b = jacobian_apply(&self.jacobian(i).to_vec(), &self.fields[j]);
+        self.ensure_jacobian(i);
+        self.ensure_jacobian(j);
+        let jac = |k: usize| self.jac[k].as_deref().expect("computed above");
+        let a = jacobian_apply(jac(j), &self.fields[i]);
+        let b = jacobian_apply(jac(i), &self.fields[j]);
         a.into_iter().zip(b).map(|(x, y)| tidy(x - y)).collect()
     }
 }

@@ -16,6 +16,12 @@ pub const DEFAULT_RANDOM: usize = 64;
 pub const DEFAULT_SEED: u64 = 0x5EED_0001;
 /// Cap on the number of grid points (the per-axis count is lowered for large `n`).
 pub const MAX_GRID_POINTS: usize = 4096;
+/// A grid of 2 points per axis (the box's corners) is used only up to this many points
+/// (`n <= 9`); beyond it the corners are replaced by the centre and at least
+/// [`CORNERLESS_RANDOM`] random points, so that the sample does not grow as $2^n$.
+pub const MAX_CORNER_POINTS: usize = 512;
+/// Random points of a sample whose grid collapsed to the centre for lack of room for the corners.
+pub const CORNERLESS_RANDOM: usize = 256;
 /// Symbolic parameters without a value in [`Region::params`] are drawn
 /// uniformly from this interval (seeded), so that sampled checks of formulas
 /// with symbolic parameters test a generic, physically signed instance.
@@ -120,14 +126,28 @@ impl Region {
     }
 
     /// The grid points per axis actually used: `grid_per_axis`, lowered so that
-    /// the grid has at most [`MAX_GRID_POINTS`] points.
+    /// the grid has at most [`MAX_GRID_POINTS`] points, and to 1 (the centre) when only
+    /// the corners would fit and they are more than [`MAX_CORNER_POINTS`].
     pub fn effective_grid(&self) -> usize {
         let n = self.dim() as u32;
         let mut k = self.grid_per_axis;
         while k > 1 && (k as u128).pow(n) > MAX_GRID_POINTS as u128 {
             k -= 1;
         }
+        if k == 2 && 2u128.pow(n) > MAX_CORNER_POINTS as u128 {
+            k = 1;
+        }
         k
+    }
+
+    /// The random points actually drawn: `random_points`, raised to [`CORNERLESS_RANDOM`]
+    /// when the grid collapsed to the centre although more points per axis were asked for.
+    pub fn effective_random(&self) -> usize {
+        if self.grid_per_axis > 1 && self.effective_grid() == 1 && self.dim() > 1 {
+            self.random_points.max(CORNERLESS_RANDOM)
+        } else {
+            self.random_points
+        }
     }
 
     /// All sample points: grid, then random, then user points.
@@ -155,7 +175,7 @@ impl Region {
             }
         }
         let mut rng = SplitMix64::new(self.seed);
-        for _ in 0..self.random_points {
+        for _ in 0..self.effective_random() {
             out.push(self.bounds.iter().map(|&(lo, hi)| rng.uniform(lo, hi)).collect());
         }
         out.extend(self.points.iter().cloned());
