@@ -8,24 +8,20 @@ use std::collections::HashMap;
 
 use brunovsky::lie::{Derivation, Region, Verdict};
 use brunovsky::plants::families::{Family, load_family};
+use brunovsky::sym::zero::SplitMix64;
 use brunovsky::sym::{Expr, Symbol};
 
 fn eval_all(es: &[Expr], at: &HashMap<Symbol, f64>) -> Vec<f64> {
-    es.iter().map(|e| e.eval(at).expect("defined on the box")).collect()
+    es.iter()
+        .map(|e| e.eval(at).expect("defined on the box"))
+        .collect()
 }
 
-/// SplitMix64 from a fixed seed: the points are the same on every run.
+/// Seeded uniform points in [-1, 1]^n: the same on every run.
 fn points(n: usize, count: usize) -> Vec<Vec<f64>> {
-    let mut s: u64 = 0x5CA1_E000_0013;
-    let mut next = move || {
-        s = s.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = s;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut rng = SplitMix64::new(0x5CA1_E000_0013);
     (0..count)
-        .map(|_| (0..n).map(|_| 2.0 * next() - 1.0).collect())
+        .map(|_| (0..n).map(|_| rng.uniform(-1.0, 1.0)).collect())
         .collect()
 }
 
@@ -33,8 +29,16 @@ fn check(family: Family, n: usize) {
     let sys = load_family(family, n).expect("family loads");
     let region = Region::cube(n, -1.0, 1.0).unwrap();
     let d = Derivation::run(&sys, None, &region).expect("derivation runs");
-    assert_ne!(d.linearizability.verdict, Verdict::NotLinearizable, "{family:?} n={n}");
-    assert_eq!(d.relative_degree.as_ref().map(|r| r.r), Some(n), "{family:?} n={n}");
+    assert_ne!(
+        d.linearizability.verdict,
+        Verdict::NotLinearizable,
+        "{family:?} n={n}"
+    );
+    assert_eq!(
+        d.relative_degree.as_ref().map(|r| r.r),
+        Some(n),
+        "{family:?} n={n}"
+    );
     let t = d.tuple.as_ref().expect("a tuple");
     let nf = d.normal_form.as_ref().expect("normal form checked");
     assert!(nf.holds, "{family:?} n={n}: normal form ({})", nf.method);
