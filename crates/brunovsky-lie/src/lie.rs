@@ -17,7 +17,7 @@ use brunovsky_sym::{Expr, Symbol};
 pub const TIDY_NODE_LIMIT: usize = 200;
 
 /// The expansion budget (monomial products per candidate form) of the derivations' simplify.
-pub const TIDY_BUDGET: usize = 4_000;
+pub const TIDY_BUDGET: usize = 1_000;
 
 /// Brings an expression to the small canonical form used throughout the crate
 /// (`Expr::simplify_within` [`TIDY_BUDGET`]), when it has at most [`TIDY_NODE_LIMIT`] DAG nodes; larger ones stay as
