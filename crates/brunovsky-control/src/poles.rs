@@ -577,7 +577,7 @@ mod tests {
         use proptest::prelude::*;
 
         proptest! {
-            #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+            #![proptest_config(ProptestConfig { cases: 64, rng_seed: proptest::test_runner::RngSeed::Fixed(0x90135eed), failure_persistence: None, ..ProptestConfig::default() })]
             /// Random 4x4 pairs (entries in [-2, 2]) and a random set of two real
             /// poles and one complex pair: the closed-loop polynomial matches.
             #[test]

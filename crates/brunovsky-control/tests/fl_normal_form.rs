@@ -23,7 +23,7 @@ fn fixture() -> &'static (ControlAffine, FeedbackLinearizingController<4>) {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(256))]
+    #![proptest_config(ProptestConfig { cases: 256, rng_seed: proptest::test_runner::RngSeed::Fixed(0xf10de5), failure_persistence: None, ..ProptestConfig::default() })]
     #[test]
     fn closed_loop_field_is_the_companion_system(
         q1 in -3.2f64..3.2, q2 in -3.2f64..3.2, w1 in -3.0f64..3.0, w2 in -3.0f64..3.0,

@@ -16,7 +16,7 @@ fn ctrl(m: RmrcMethod, q0: Vector2<f64>, rd: Vector2<f64>, lambda: f64) -> RmrcC
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 128, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 128, rng_seed: proptest::test_runner::RngSeed::Fixed(0x3a3c5eed), failure_persistence: None, ..ProptestConfig::default() })]
 
     /// q with |sin q2| >= 0.1 (away from singularities), a target inside the
     /// annulus 0.2 <= |rd| <= 1.9, lambda in [0.2, 3]. Relative tolerance

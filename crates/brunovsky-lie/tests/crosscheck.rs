@@ -9,8 +9,12 @@ use brunovsky_lie::{ControlAffine, FeedbackLinearization, lie_bracket, lie_deriv
 use brunovsky_sym::{Expr, Symbol};
 use proptest::prelude::*;
 
-/// Step of the central differences: the truncation error is O(h^2) ~ 1e-10 and the
-/// rounding error O(eps/h) ~ 1e-11 for fields of size ~10; hence the 1e-6 tolerance.
+/// Displacement of the central differences along `w`: the step is `H / max(1, |w|)`, so the
+/// points stay within `H` of `x` whatever the size of `w`. The truncation error is then
+/// `H^2 |D^3 v| |w| / 6`, about 1e-10 of the result `|Dv| |w|` for these fields, and the
+/// rounding error `eps |v| max(1, |w|) / H` at most ~1e-8; hence the 1e-6 tolerance. (With a
+/// fixed step along `w` the displacement grew with `|w|` and a fixed seed found a point where
+/// the truncation error reached 2e-6.)
 const H: f64 = 1e-5;
 const TOL: f64 = 1e-6;
 
@@ -21,11 +25,12 @@ fn eval_vec(v: &[Expr], states: &[Symbol], x: &[f64]) -> Vec<f64> {
 
 /// (dv/dx) w by central differences along w.
 fn fd_directional(v: &[Expr], w: &[f64], states: &[Symbol], x: &[f64]) -> Vec<f64> {
-    let xp: Vec<f64> = x.iter().zip(w).map(|(a, b)| a + H * b).collect();
-    let xm: Vec<f64> = x.iter().zip(w).map(|(a, b)| a - H * b).collect();
+    let h = H / w.iter().fold(1.0f64, |m, b| m.max(b.abs()));
+    let xp: Vec<f64> = x.iter().zip(w).map(|(a, b)| a + h * b).collect();
+    let xm: Vec<f64> = x.iter().zip(w).map(|(a, b)| a - h * b).collect();
     let p = eval_vec(v, states, &xp);
     let m = eval_vec(v, states, &xm);
-    p.iter().zip(&m).map(|(a, b)| (a - b) / (2.0 * H)).collect()
+    p.iter().zip(&m).map(|(a, b)| (a - b) / (2.0 * h)).collect()
 }
 
 fn fd_bracket(f: &[Expr], g: &[Expr], states: &[Symbol], x: &[f64]) -> Vec<f64> {
@@ -52,7 +57,7 @@ fn systems() -> Vec<ControlAffine> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 48, rng_seed: proptest::test_runner::RngSeed::Fixed(0x11ec0de), failure_persistence: None, ..ProptestConfig::default() })]
 
     #[test]
     fn brackets_match_finite_differences(x in proptest::collection::vec(-2.0f64..2.0, 4), which in 0usize..3) {

@@ -5,7 +5,7 @@ use nalgebra::{Matrix2, Vector1, Vector2};
 use proptest::prelude::*;
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 64, rng_seed: proptest::test_runner::RngSeed::Fixed(0xde5eed), failure_persistence: None, ..ProptestConfig::default() })]
 
     /// RK4 on y' = λ y multiplies by its stability polynomial
     /// R(z) = 1 + z + z²/2 + z³/6 + z⁴/24 every step, exactly up to rounding.
