@@ -341,15 +341,13 @@ impl Derivation {
             push(&mut s, format!("L_g L_f^(n-1) h = {}", show(&t.lg_lf)));
             push(&mut s, format!("alpha = {}", show(&t.alpha)));
             // the expansion of an alpha too long to print is longer still: not tried
-            let expanded = if text_exceeds(&t.alpha, SHOW_CHARS) {
+            let expanded = if too_long(&t.alpha) {
                 None
             } else {
                 t.alpha.expand_within(EXPANDED_ALPHA_BUDGET)
             };
             match expanded {
-                Some(e) if !text_exceeds(&e, SHOW_CHARS) => {
-                    push(&mut s, format!("alpha (expanded) = {}", e.to_text()))
-                }
+                Some(e) if !too_long(&e) => push(&mut s, format!("alpha (expanded) = {}", e.to_text())),
                 Some(e) => push(
                     &mut s,
                     format!("alpha (expanded) = ({} monomials; too long to print)", terms(&e)),
@@ -364,7 +362,7 @@ impl Derivation {
             push(&mut s, format!("beta = {}", show(&t.beta)));
             let mut quantities: Vec<Expr> = t.t.clone();
             quantities.extend([t.lf_n.clone(), t.alpha.clone(), t.beta.clone()]);
-            if quantities.iter().any(|e| text_exceeds(e, SHOW_CHARS)) {
+            if quantities.iter().any(too_long) {
                 let mut labels: Vec<String> = (1..=t.t.len()).map(|i| format!("T{i}")).collect();
                 labels.extend(["L_f^n h".to_string(), "alpha".into(), "beta".into()]);
                 let labels: Vec<&str> = labels.iter().map(String::as_str).collect();
@@ -480,7 +478,7 @@ impl Derivation {
         if let Some(t) = &self.tuple {
             let mut quantities: Vec<Expr> = t.t.clone();
             quantities.extend([t.alpha.clone(), t.beta.clone()]);
-            if quantities.iter().any(|e| text_exceeds(e, SHOW_CHARS)) {
+            if quantities.iter().any(too_long) {
                 // shared subexpressions named once: w_1, w_2, ...
                 let form = let_bind(&quantities, LetOptions::default().prefix("w"));
                 for (name, body) in &form.bindings {
@@ -497,7 +495,7 @@ impl Derivation {
                 line(&mut s, format!("T(x) &= {}", vec_latex(&t.t)));
                 line(&mut s, format!("\\alpha(x) &= {}", t.alpha.to_latex()));
                 if let Some(e) = t.alpha.expand_within(EXPANDED_ALPHA_BUDGET)
-                    && !text_exceeds(&e, SHOW_CHARS)
+                    && !too_long(&e)
                 {
                     line(
                         &mut s,

@@ -100,17 +100,7 @@ pub fn jacobian_times(v: &[Expr], w: &[Expr], states: &[Symbol]) -> Vec<Expr> {
 pub fn lie_bracket(f: &[Expr], g: &[Expr], states: &[Symbol]) -> Vec<Expr> {
     check_len("f", f.len(), states.len());
     check_len("g", g.len(), states.len());
-    // one simplification per entry, of the whole difference
-    g.iter()
-        .zip(f)
-        .map(|(gi, fi)| tidy(lie_derivative_raw(gi, f, states) - lie_derivative_raw(fi, g, states)))
-        .collect()
-}
-
-/// $\frac{\partial v}{\partial x}$ of a field (rows = entries), one derivative memo per state
-/// shared across the entries, not simplified.
-fn raw_jacobian(v: &[Expr], states: &[Symbol]) -> Vec<Vec<Expr>> {
-    brunovsky_sym::jacobian(v, states)
+    BracketTable::new(vec![f.to_vec(), g.to_vec()], states.to_vec()).bracket(0, 1)
 }
 
 /// $J w$ entry by entry: $\sum_k J_{rk} w_k$ (zero terms skipped), as [`lie_derivative`] builds it.
@@ -129,8 +119,7 @@ fn jacobian_apply(j: &[Vec<Expr>], w: &[Expr]) -> Vec<Expr> {
 }
 
 /// Lie brackets of pairs of fields, each field's Jacobian computed once and kept: a bracket
-/// is then $J_g f - J_f g$, products and sums only. Gives the same expressions as
-/// [`lie_bracket`] (the derivatives are the same hash-consed nodes).
+/// is then $J_g f - J_f g$, products and sums only ([`lie_bracket`] is one such bracket).
 #[derive(Debug, Clone)]
 pub struct BracketTable {
     states: Vec<Symbol>,
@@ -171,7 +160,7 @@ impl BracketTable {
 
     fn ensure_jacobian(&mut self, i: usize) {
         if self.jac[i].is_none() {
-            self.jac[i] = Some(raw_jacobian(&self.fields[i], &self.states));
+            self.jac[i] = Some(brunovsky_sym::jacobian(&self.fields[i], &self.states));
         }
     }
 
