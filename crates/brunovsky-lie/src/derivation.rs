@@ -532,7 +532,7 @@ fn show(e: &Expr) -> String {
 /// nodes always does (every node adds a character, or has two children that do), which saves
 /// the length estimate on large expressions.
 fn too_long(e: &Expr) -> bool {
-    e.node_count() > 2 * SHOW_CHARS || text_exceeds(e, SHOW_CHARS)
+    e.node_count_exceeds(2 * SHOW_CHARS) || text_exceeds(e, SHOW_CHARS)
 }
 
 fn show_latex(e: &Expr) -> String {

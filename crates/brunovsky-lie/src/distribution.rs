@@ -22,9 +22,10 @@
 
 use std::collections::BTreeMap;
 
+use brunovsky_sym::modular::{ModularRank, modular_ranks};
 use brunovsky_sym::{Expr, Symbol};
 
-use crate::lie::{BracketTable, determinant, submatrix, subsets};
+use crate::lie::{BracketTable, SIMPLIFIED_MINORS_UP_TO, determinant, submatrix, subsets};
 use crate::numeric::{
     NumFn, PointRank, RankInfo, RankTolerance, equilibration_scales, numeric_rank, numeric_rank_scaled,
 };
@@ -105,7 +106,12 @@ pub struct Bracket {
     /// $[v_i, v_j]$.
     pub field: Vec<Expr>,
     /// Whether the bracket lies in the distribution generically, decided by
-    /// the minors of $[\Delta\;[v_i, v_j]]$ (`None` when not decided exactly).
+    /// the minors of $[\Delta\;[v_i, v_j]]$ (`None` when not decided exactly). Minors of up
+    /// to [`SIMPLIFIED_MINORS_UP_TO`] rows are built and tested one by one (`expr` is the
+    /// last one tested); larger ones are never built: the rank of $[\Delta\;[v_i, v_j]]$ is
+    /// found by elimination modulo primes at random points
+    /// ([`brunovsky_sym::modular::modular_rank`]), and `expr` is a non-zero minor when the
+    /// bracket leaves $\Delta$, `0` otherwise.
     pub in_span: Option<ZeroCheck>,
 }
 
@@ -331,7 +337,36 @@ impl Distribution {
         let mut witness = None;
         if let Some(r) = symbolic.rank {
             let d = self.matrix();
-            for b in brackets.iter_mut() {
+            let augmented = |b: &Bracket| -> Vec<Vec<Expr>> {
+                let mut aug = d.clone();
+                for (row, e) in aug.iter_mut().zip(&b.field) {
+                    row.push(e.clone());
+                }
+                aug
+            };
+            // above SIMPLIFIED_MINORS_UP_TO rows the minors are never built: every augmented
+            // matrix is reduced modulo primes at the same random points, in one program
+            let mut modular: Vec<Option<ModularRank>> = vec![None; brackets.len()];
+            if r + 1 > SIMPLIFIED_MINORS_UP_TO && r < n {
+                let bind = |e: &Expr| {
+                    if values.is_empty() {
+                        e.clone()
+                    } else {
+                        e.subs(&values)
+                    }
+                };
+                let mats: Vec<Vec<Vec<Expr>>> = brackets
+                    .iter()
+                    .map(|b| {
+                        augmented(b)
+                            .iter()
+                            .map(|row| row.iter().map(bind).collect())
+                            .collect()
+                    })
+                    .collect();
+                modular = modular_ranks(&mats);
+            }
+            for (b, mr) in brackets.iter_mut().zip(&modular) {
                 if b.field.iter().all(Expr::is_exact_zero) {
                     b.in_span = Some(ZeroCheck {
                         expr: Expr::zero(),
@@ -348,9 +383,14 @@ impl Distribution {
                     });
                     continue;
                 }
-                let mut aug = d.clone();
-                for (row, e) in aug.iter_mut().zip(&b.field) {
-                    row.push(e.clone());
+                let aug = augmented(b);
+                if let Some(z) = mr.as_ref().and_then(|mr| in_span_modular(&aug, r, mr)) {
+                    exact_method = exact_method.and(z.method);
+                    if !z.zero && witness.is_none() {
+                        witness = Some((b.i, b.j, z.expr.clone()));
+                    }
+                    b.in_span = Some(z);
+                    continue;
                 }
                 let rows_sets = subsets(n, r + 1);
                 let col_sets = subsets(k, r);
@@ -364,7 +404,7 @@ impl Distribution {
                         let mut cols = cs.clone();
                         cols.push(k);
                         let m = determinant(&submatrix(&aug, rs, &cols));
-                        if m.node_count() > MINOR_NODE_BUDGET {
+                        if m.node_count_exceeds(MINOR_NODE_BUDGET) {
                             exact_decided = false;
                             break 'minors;
                         }
@@ -463,6 +503,40 @@ impl Distribution {
     }
 }
 
+/// Whether the last column of `aug` (a bracket beside the $k$ columns of $\Delta$, whose generic
+/// rank is `r`) lies in $\Delta$ generically, from `mr`, the [`brunovsky_sym::modular::modular_rank`] of `aug` with the
+/// bound parameter values substituted: no minor is built to decide. A rank above `r` at a point
+/// proves the bracket leaves $\Delta$ (the returned `expr` is then a non-zero minor, built once
+/// for the report); rank `r` at every point is the randomized verdict "in the span" (`expr` is
+/// `0`). `None` when the points were unlucky for $\Delta$'s own minor (rank below `r`); the
+/// caller then enumerates minors.
+fn in_span_modular(aug: &[Vec<Expr>], r: usize, mr: &ModularRank) -> Option<ZeroCheck> {
+    if mr.rank > r {
+        // rows/cols of a non-singular (r+1)-minor at a point; keep r+1 of them (with the bracket)
+        let m = determinant(&submatrix(aug, &mr.rows[..=r], &mr.cols[..=r]));
+        Some(ZeroCheck {
+            expr: m,
+            zero: false,
+            method: Method::Exact,
+        })
+    } else if mr.rank == r {
+        Some(ZeroCheck {
+            expr: Expr::zero(),
+            zero: true,
+            method: if mr.full {
+                Method::Exact
+            } else {
+                Method::Randomized {
+                    points: mr.points,
+                    error_bound: mr.error_bound,
+                }
+            },
+        })
+    } else {
+        None
+    }
+}
+
 /// The symbolic rank of a matrix of expressions (rows): the largest `s` with
 /// an `s x s` minor that is not identically zero (see [`SymbolicRank`]).
 pub fn symbolic_rank(rows: &[Vec<Expr>]) -> SymbolicRank {
@@ -491,7 +565,7 @@ pub(crate) fn symbolic_rank_with(
         for r in &rs {
             for c in &cs {
                 let m = determinant(&submatrix(rows, r, c));
-                if m.node_count() > MINOR_NODE_BUDGET {
+                if m.node_count_exceeds(MINOR_NODE_BUDGET) {
                     return SymbolicRank {
                         rank: None,
                         witness: None,

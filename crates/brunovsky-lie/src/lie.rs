@@ -23,7 +23,7 @@ pub const TIDY_BUDGET: usize = 1_000;
 /// (`Expr::simplify_within` [`TIDY_BUDGET`]), when it has at most [`TIDY_NODE_LIMIT`] DAG nodes; larger ones stay as
 /// they are.
 pub(crate) fn tidy(e: Expr) -> Expr {
-    if e.node_count() > TIDY_NODE_LIMIT {
+    if e.node_count_exceeds(TIDY_NODE_LIMIT) {
         return e;
     }
     e.simplify_within(TIDY_BUDGET)

@@ -1,9 +1,11 @@
 //! The compiled tuple allocates nothing per call (after the first call on a thread
-//! sizes its scratch buffer): counted with a global allocator in this test binary.
+//! sizes its scratch buffer): counted with a global allocator in this test binary, on the
+//! test's own thread only (the harness's threads may allocate at any time, e.g. under load).
 
 mod common;
 
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use brunovsky_lie::FeedbackLinearization;
@@ -13,12 +15,19 @@ struct Counting;
 
 static ALLOCS: AtomicUsize = AtomicUsize::new(0);
 
+thread_local! {
+    // const-initialized, no destructor: reading it never allocates
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+}
+
 // `GlobalAlloc` is an unsafe trait: this test-only allocator forwards every call unchanged to
 // `System` (which upholds the trait's contract) and counts the allocations.
 #[allow(unsafe_code)]
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        if COUNTING.try_with(Cell::get).unwrap_or(false) {
+            ALLOCS.fetch_add(1, Ordering::Relaxed);
+        }
         // SAFETY: forwarded unchanged to the system allocator.
         unsafe { System.alloc(layout) }
     }
@@ -45,6 +54,7 @@ fn compiled_tuple_evaluation_does_not_allocate() {
     ct.jacobian(&x, &mut jac);
     let _ = ct.inverse_closed_form(&z, &mut back);
     let _ = ct.alpha_beta(&x);
+    COUNTING.with(|c| c.set(true));
     let before = ALLOCS.load(Ordering::Relaxed);
     let mut acc = 0.0;
     for i in 0..1000 {
@@ -56,6 +66,7 @@ fn compiled_tuple_evaluation_does_not_allocate() {
         acc += back[0] + jac[0];
     }
     let after = ALLOCS.load(Ordering::Relaxed);
+    COUNTING.with(|c| c.set(false));
     assert!(acc.is_finite());
     assert_eq!(after - before, 0, "allocations during 1000 evaluations");
 }

@@ -88,3 +88,58 @@ fn compiled_tuple_is_send_sync_clone() {
     assert_traits::<brunovsky_lie::FeedbackLinearization>();
     assert_traits::<brunovsky_lie::LinearizabilityReport>();
 }
+
+/// Five fields in R^6: the coordinate fields e1..e4 and v5 = sin(x1) e5 + w e6. Above 4x4 the
+/// involutivity minors are never built: the augmented matrices are reduced modulo primes.
+fn six_state(w: Expr) -> Distribution {
+    let states = syms(&["x1", "x2", "x3", "x4", "x5", "x6"]);
+    let e = |k: usize| (0..6).map(|i| int(i64::from(i == k))).collect::<Vec<_>>();
+    let mut v5 = vec![int(0); 6];
+    v5[4] = s("x1").sin();
+    v5[5] = w;
+    Distribution::from_parts(states, BTreeMap::new(), vec![e(0), e(1), e(2), e(3), v5]).unwrap()
+}
+
+#[test]
+fn six_states_in_span_by_modular_elimination() {
+    // w = x6 sin(x1): [e1, v5] = cos(x1) (e5 + x6 e6) = cot(x1) v5, in the span wherever
+    // sin(x1) != 0, i.e. generically (the other brackets vanish)
+    let d = six_state(s("x6") * s("x1").sin());
+    let rep = d
+        .involutivity(&Region::cube(6, 0.5, 1.0).unwrap(), RankTolerance::default())
+        .unwrap();
+    assert_eq!(rep.symbolic_rank.rank, Some(5));
+    assert!(rep.involutive, "{:?}", rep.method);
+    assert!(
+        matches!(rep.method, Method::Randomized { error_bound, .. } if error_bound <= 1e-30),
+        "{:?}",
+        rep.method
+    );
+    // every bracket decided, the non-zero one by the randomized test with expr 0
+    for b in &rep.brackets {
+        let z = b.in_span.as_ref().expect("decided");
+        assert!(z.zero);
+    }
+    assert_eq!(rep.failing_count, 0);
+}
+
+#[test]
+fn six_states_leaving_the_span_is_proved_with_a_witness_minor() {
+    // w = x1: [e1, v5] = cos(x1) e5 + e6, not a multiple of v5 = sin(x1) e5 + x1 e6
+    let d = six_state(s("x1"));
+    let rep = d
+        .involutivity(&Region::cube(6, 0.5, 1.0).unwrap(), RankTolerance::default())
+        .unwrap();
+    assert!(!rep.involutive);
+    assert_eq!(rep.method, Method::Exact, "a non-zero residue is a proof");
+    let (i, j, minor) = rep.witness.clone().expect("a witness minor");
+    assert_eq!((i, j), (0, 4));
+    // the minor is det [e1..e4, v5, [e1, v5]] = sin(x1) - x1 cos(x1), up to sign
+    let expected = s("x1").sin() - s("x1") * s("x1").cos();
+    assert!(
+        (&minor - &expected).is_exact_zero() || (&minor + &expected).is_exact_zero(),
+        "{}",
+        minor.to_text()
+    );
+    assert_eq!(rep.failing_count, rep.points);
+}

@@ -1,7 +1,10 @@
 //! Queries, derivatives, substitution and numeric evaluation, all memoized over the DAG so
 //! shared subexpressions are visited once.
 
-use std::collections::{BTreeSet, HashMap, HashSet};
+use std::cell::RefCell;
+use std::collections::{BTreeSet, HashMap};
+
+use rustc_hash::{FxHashMap, FxHashSet};
 
 use crate::SymError;
 use crate::expr::{Expr, Func, Node, Rational, Symbol};
@@ -51,7 +54,7 @@ impl Expr {
     /// The set of symbols occurring in `self`, sorted by name.
     pub fn free_symbols(&self) -> BTreeSet<Symbol> {
         let mut out = BTreeSet::new();
-        let mut seen = HashSet::new();
+        let mut seen = FxHashSet::default();
         let mut stack = vec![self.clone()];
         while let Some(e) = stack.pop() {
             if e.mask() == 0 || !seen.insert(e.ptr()) {
@@ -67,7 +70,7 @@ impl Expr {
     /// Whether the symbol `s` occurs in `self`.
     pub fn depends_on(&self, s: &Symbol) -> bool {
         let m = sym_mask(s);
-        let mut seen = HashSet::new();
+        let mut seen = FxHashSet::default();
         let mut stack = vec![self];
         while let Some(e) = stack.pop() {
             if e.mask() & m == 0 || !seen.insert(e.ptr()) {
@@ -90,14 +93,21 @@ impl Expr {
     /// The number of distinct nodes of the DAG under all of `exprs` (a node shared by several
     /// of them counts once).
     pub fn node_count_of(exprs: &[Expr]) -> usize {
-        let mut seen = HashSet::new();
-        let mut stack: Vec<&Expr> = exprs.iter().collect();
-        while let Some(e) = stack.pop() {
-            if seen.insert(e.ptr()) {
-                stack.extend(e.children().iter());
-            }
-        }
-        seen.len()
+        count_nodes(exprs, usize::MAX)
+    }
+
+    /// `self.node_count() > limit`, decided without visiting more than `limit + 1` distinct
+    /// nodes (the cheap size test before an expensive step on a DAG that may be huge).
+    ///
+    /// # Examples
+    /// ```
+    /// use brunovsky_sym::parse;
+    /// let e = parse("sin(x) + x^2").unwrap(); // nodes: +, sin, x, x^2
+    /// assert!(e.node_count_exceeds(3));
+    /// assert!(!e.node_count_exceeds(4));
+    /// ```
+    pub fn node_count_exceeds(&self, limit: usize) -> bool {
+        count_nodes(std::slice::from_ref(self), limit.saturating_add(1)) > limit
     }
 
     /// The partial derivative $\partial e / \partial x$, by the sum, product, power and chain
@@ -113,8 +123,7 @@ impl Expr {
     /// assert_eq!(e.diff(&x), Expr::int(3) * Expr::symbol(&x).powi(2) + Expr::symbol(&x).cos());
     /// ```
     pub fn diff(&self, x: &Symbol) -> Expr {
-        let mut memo = HashMap::new();
-        diff_rec(self, x, sym_mask(x), &mut memo)
+        with_diff_memo(|memo| diff_rec(self, x, sym_mask(x), memo))
     }
 
     /// Simultaneous substitution $e[s_i \mapsto v_i]$ (a replacement is not substituted again),
@@ -133,13 +142,13 @@ impl Expr {
     /// ```
     pub fn subs(&self, map: &HashMap<Symbol, Expr>) -> Expr {
         let mut m = 0u64;
-        let mut smap = HashMap::new();
+        let mut smap = FxHashMap::default();
         for (s, v) in map {
             let se = Expr::symbol(s);
             m |= se.mask();
             smap.insert(se.ptr(), (se, v.clone()));
         }
-        let mut memo = HashMap::new();
+        let mut memo = FxHashMap::default();
         subs_rec(self, m, &smap, &mut memo)
     }
 
@@ -157,16 +166,64 @@ impl Expr {
     /// assert!(Expr::sym("nobody").eval(&HashMap::new()).is_err());
     /// ```
     pub fn eval(&self, bindings: &HashMap<Symbol, f64>) -> Result<f64, SymError> {
-        let mut memo = HashMap::new();
+        let mut memo = FxHashMap::default();
         eval_rec(self, bindings, &mut memo)
     }
 }
 
-fn diff_rec(e: &Expr, x: &Symbol, m: u64, memo: &mut HashMap<usize, (Expr, Expr)>) -> Expr {
+/// The distinct nodes under `exprs`, counting stops at `stop`.
+fn count_nodes(exprs: &[Expr], stop: usize) -> usize {
+    let mut seen = FxHashSet::default();
+    let mut stack: Vec<&Expr> = exprs.iter().collect();
+    while let Some(e) = stack.pop() {
+        if seen.insert(e.ptr()) {
+            if seen.len() >= stop {
+                break;
+            }
+            stack.extend(e.children().iter());
+        }
+    }
+    seen.len()
+}
+
+/// Derivatives already taken on this thread: `(node address, symbol address) -> (node, d node / d symbol)`.
+/// The stored node keeps its address from being reused while the entry lives (symbols are
+/// interned for the life of the process). Shared across calls, so the Jacobian of
+/// `ad_f^(k+1) g` reuses the derivatives of the `ad_f^k g` subexpressions it contains.
+type DiffMemo = FxHashMap<(usize, usize), (Expr, Expr)>;
+
+/// The derivative memo is cleared when it holds more entries than this (about 100 MB with the
+/// nodes it keeps alive), so a long-running process does not keep every DAG it ever saw.
+pub const DIFF_MEMO_MAX_ENTRIES: usize = 1 << 21;
+
+thread_local! {
+    static DIFF_MEMO: RefCell<DiffMemo> = RefCell::new(DiffMemo::default());
+}
+
+/// Runs `f` with this thread's derivative memo (taken out of the thread-local while `f` runs,
+/// so a nested call sees an empty memo and stays correct).
+fn with_diff_memo<T>(f: impl FnOnce(&mut DiffMemo) -> T) -> T {
+    let mut memo = DIFF_MEMO.with(|m| std::mem::take(&mut *m.borrow_mut()));
+    if memo.len() > DIFF_MEMO_MAX_ENTRIES {
+        memo = DiffMemo::default();
+    }
+    let out = f(&mut memo);
+    DIFF_MEMO.with(|m| *m.borrow_mut() = memo);
+    out
+}
+
+/// Drops this thread's memo of derivatives (see [`Expr::diff`]); results are unchanged, only
+/// memory is returned. Call it after a large derivation in a long-running process.
+pub fn clear_diff_memo() {
+    DIFF_MEMO.with(|m| *m.borrow_mut() = DiffMemo::default());
+}
+
+fn diff_rec(e: &Expr, x: &Symbol, m: u64, memo: &mut DiffMemo) -> Expr {
     if e.mask() & m == 0 {
         return Expr::zero();
     }
-    if let Some((_, d)) = memo.get(&e.ptr()) {
+    let key = (e.ptr(), x.ptr());
+    if let Some((_, d)) = memo.get(&key) {
         return d.clone();
     }
     let d = match e.node() {
@@ -215,15 +272,15 @@ fn diff_rec(e: &Expr, x: &Symbol, m: u64, memo: &mut HashMap<usize, (Expr, Expr)
             outer * da
         }
     };
-    memo.insert(e.ptr(), (e.clone(), d.clone()));
+    memo.insert(key, (e.clone(), d.clone()));
     d
 }
 
 fn subs_rec(
     e: &Expr,
     m: u64,
-    smap: &HashMap<usize, (Expr, Expr)>,
-    memo: &mut HashMap<usize, (Expr, Expr)>,
+    smap: &FxHashMap<usize, (Expr, Expr)>,
+    memo: &mut FxHashMap<usize, (Expr, Expr)>,
 ) -> Expr {
     if e.mask() & m == 0 {
         return e.clone();
@@ -250,7 +307,7 @@ fn subs_rec(
     r
 }
 
-fn eval_rec(e: &Expr, b: &HashMap<Symbol, f64>, memo: &mut HashMap<usize, f64>) -> Result<f64, SymError> {
+fn eval_rec(e: &Expr, b: &HashMap<Symbol, f64>, memo: &mut FxHashMap<usize, f64>) -> Result<f64, SymError> {
     match e.node() {
         Node::Rat(r) => return Ok(r.to_f64()),
         Node::Float(f) if f.is_finite() => return Ok(*f),
@@ -349,12 +406,13 @@ pub fn gradient(e: &Expr, vars: &[Symbol]) -> Vec<Expr> {
 /// one derivative memo per variable shared across all rows.
 pub fn jacobian(es: &[Expr], vars: &[Symbol]) -> Vec<Vec<Expr>> {
     let mut rows: Vec<Vec<Expr>> = es.iter().map(|_| Vec::with_capacity(vars.len())).collect();
-    for v in vars {
-        let mut memo = HashMap::new();
-        let m = sym_mask(v);
-        for (i, e) in es.iter().enumerate() {
-            rows[i].push(diff_rec(e, v, m, &mut memo));
+    with_diff_memo(|memo| {
+        for v in vars {
+            let m = sym_mask(v);
+            for (i, e) in es.iter().enumerate() {
+                rows[i].push(diff_rec(e, v, m, memo));
+            }
         }
-    }
+    });
     rows
 }

@@ -47,6 +47,11 @@ fn symbol_table() -> &'static Mutex<HashMap<Box<str>, Arc<str>>> {
 }
 
 impl Symbol {
+    /// The interned name's address: equal for equal symbols (names are interned for the life
+    /// of the process), a cheap memo key.
+    pub(crate) fn ptr(&self) -> usize {
+        Arc::as_ptr(&self.0) as *const u8 as usize
+    }
     /// The symbol named `name`. Names that parse back are identifiers `[A-Za-z_][A-Za-z0-9_]*`
     /// (see [`Symbol::is_valid_name`]); other names are accepted but print verbatim.
     pub fn new(name: &str) -> Symbol {
@@ -267,7 +272,7 @@ fn shallow_eq(a: &Node, b: &Node) -> bool {
 const SHARDS: usize = 16;
 
 struct Shard {
-    map: HashMap<u64, Vec<Weak<Inner>>>,
+    map: rustc_hash::FxHashMap<u64, Vec<Weak<Inner>>>,
     entries: usize,
     next_sweep: usize,
 }
@@ -277,7 +282,7 @@ fn shards() -> &'static [Mutex<Shard>; SHARDS] {
     S.get_or_init(|| {
         std::array::from_fn(|_| {
             Mutex::new(Shard {
-                map: HashMap::new(),
+                map: rustc_hash::FxHashMap::default(),
                 entries: 0,
                 next_sweep: 1024,
             })

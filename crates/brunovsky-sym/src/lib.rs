@@ -36,7 +36,7 @@ pub mod scalar;
 mod simplify;
 pub mod zero;
 
-pub use calculus::{gradient, jacobian};
+pub use calculus::{DIFF_MEMO_MAX_ENTRIES, clear_diff_memo, gradient, jacobian};
 pub use compile::{Compiled, Evaluator, compile};
 pub use error::SymError;
 pub use expr::{Expr, Func, Node, Rational, Symbol};

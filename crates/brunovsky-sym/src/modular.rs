@@ -192,6 +192,8 @@ pub struct ModularProgram {
     symbols: Vec<Symbol>,
     steps: Vec<Step>,
     roots: Vec<usize>,
+    /// Per root: bounds on the total degrees of its numerator and denominator.
+    root_degrees: Vec<(u64, u64)>,
     degree: u64,
 }
 
@@ -382,10 +384,12 @@ impl ModularProgram {
         }
         let roots: Vec<usize> = exprs.iter().map(|e| index[e]).collect();
         let degree = roots.iter().map(|&r| deg[r].0).max().unwrap_or(0);
+        let root_degrees = roots.iter().map(|&r| deg[r]).collect();
         Some(ModularProgram {
             symbols,
             steps,
             roots,
+            root_degrees,
             degree,
         })
     }
@@ -399,6 +403,12 @@ impl ModularProgram {
     /// function of the point's variables (saturating).
     pub fn degree_bound(&self) -> u64 {
         self.degree
+    }
+
+    /// Per compiled expression, bounds on the total degrees of the numerator and the
+    /// denominator of its rational function (saturating; see the module docs).
+    pub fn root_degrees(&self) -> &[(u64, u64)] {
+        &self.root_degrees
     }
 
     /// Number of steps (DAG nodes outside function arguments).
@@ -523,6 +533,201 @@ pub fn decide_zero(prog: &ModularProgram) -> ModularVerdict {
     }
 }
 
+/// The generic rank of a matrix of expressions (its rank over the field of functions of the
+/// symbols), by Gaussian elimination modulo primes at random points; see [`modular_rank`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModularRank {
+    /// The largest rank met at a point. It is a proven lower bound of the generic rank (a
+    /// minor of this size is non-zero at a point, so it is not identically zero).
+    pub rank: usize,
+    /// `true` when `rank` is the number of rows or of columns: the rank is then exact.
+    pub full: bool,
+    /// Points evaluated (a point where an entry is undefined is skipped).
+    pub points: usize,
+    /// A bound on the probability that the generic rank exceeds `rank` (0 when `full`):
+    /// $\prod_k \min(1, d_{r+1} / p_k)$, with $d_{r+1} = (r+1)^2 \max_{ij} \max(\deg N_{ij},
+    /// \deg D_{ij})$ bounding the numerator degree of an $(r+1)$-minor (after clearing the
+    /// entries' denominators, each term of the minor's expansion has degree at most the sum of
+    /// $\max(\deg N, \deg D)$ over the minor's entries).
+    pub error_bound: f64,
+    /// Rows of a minor of size `rank` that is non-zero (at the point that reached `rank`).
+    pub rows: Vec<usize>,
+    /// Its columns.
+    pub cols: Vec<usize>,
+}
+
+/// The rank of the matrix `rows` (row-major; rows of equal length) over the field of functions:
+/// every entry compiled into one [`ModularProgram`], the matrix evaluated modulo
+/// `PRIMES[k % 4]` at seeded random points ([`MODULAR_SEED`]) and reduced by Gaussian
+/// elimination there. The rank at a point never exceeds the generic rank, and equals it unless
+/// the point is a root of a non-zero minor's numerator (Schwartz–Zippel). Points are added
+/// until the rank is full, or the error bound (see [`ModularRank::error_bound`]) is at most
+/// [`TARGET_ERROR`], or [`MAX_POINTS`] points were used.
+///
+/// Costs one pass over the DAG of all entries and one $O(m n \min(m, n))$ elimination per
+/// point; no determinant or minor is ever built. `None` when an entry is outside the modular
+/// class, or when no point was found where every entry is defined.
+///
+/// # Examples
+/// ```
+/// use brunovsky_sym::{modular::modular_rank, parse};
+/// let m = |s: &str| parse(s).unwrap();
+/// // rows (sin x, cos x) and (cos x, -sin x): determinant -1, rank 2 (exact)
+/// let r = modular_rank(&[vec![m("sin(x)"), m("cos(x)")], vec![m("cos(x)"), m("-sin(x)")]]).unwrap();
+/// assert_eq!((r.rank, r.full), (2, true));
+/// // (sin x, cos x) and (2 sin x cos x, 2 cos x^2): the second row is 2 cos x times the first
+/// let r = modular_rank(&[
+///     vec![m("sin(x)"), m("cos(x)")],
+///     vec![m("sin(2*x)"), m("1 + cos(2*x)")],
+/// ])
+/// .unwrap();
+/// assert_eq!((r.rank, r.full), (1, false));
+/// assert!(r.error_bound <= 1e-30);
+/// ```
+pub fn modular_rank(rows: &[Vec<Expr>]) -> Option<ModularRank> {
+    modular_ranks(&[rows.to_vec()]).pop().flatten()
+}
+
+/// [`modular_rank`] of several matrices at once: all their entries compiled into one
+/// [`ModularProgram`] (shared subexpressions evaluated once per point) and every matrix reduced
+/// at the same seeded points, each stopping as [`modular_rank`] does. Every matrix gets the
+/// verdict it would get alone (the points are the same sequence). `None` for every matrix when
+/// an entry is outside the modular class; `None` for a matrix that is not rectangular.
+pub fn modular_ranks(matrices: &[Vec<Vec<Expr>>]) -> Vec<Option<ModularRank>> {
+    struct State {
+        nr: usize,
+        nc: usize,
+        offset: usize,
+        entry_degree: u64,
+        best: Option<(usize, Vec<usize>, Vec<usize>)>,
+        primes: Vec<u64>,
+        done: bool,
+    }
+    let mut entries: Vec<Expr> = Vec::new();
+    let mut states: Vec<Option<State>> = Vec::new();
+    for m in matrices {
+        let nr = m.len();
+        let nc = m.first().map_or(0, Vec::len);
+        if m.iter().any(|r| r.len() != nc) {
+            states.push(None);
+            continue;
+        }
+        states.push(Some(State {
+            nr,
+            nc,
+            offset: entries.len(),
+            entry_degree: 0,
+            best: None,
+            primes: vec![],
+            done: nr.min(nc) == 0,
+        }));
+        entries.extend(m.iter().flat_map(|r| r.iter().cloned()));
+    }
+    let Some(prog) = ModularProgram::new(&entries) else {
+        return matrices.iter().map(|_| None).collect();
+    };
+    let degrees = prog.root_degrees();
+    for st in states.iter_mut().flatten() {
+        st.entry_degree = degrees[st.offset..st.offset + st.nr * st.nc]
+            .iter()
+            .map(|&(n, d)| n.max(d))
+            .max()
+            .unwrap_or(0);
+    }
+    let minor_error = |st: &State, r: usize| -> f64 {
+        let d = ((r + 1) * (r + 1)) as f64 * st.entry_degree as f64;
+        st.primes.iter().map(|&p| (d / p as f64).min(1.0)).product()
+    };
+    let mut rng = SplitMix64::new(MODULAR_SEED);
+    let mut attempts = 0usize;
+    while attempts < 4 * MAX_POINTS && states.iter().flatten().any(|st| !st.done) {
+        let pt = ModPoint::random(attempts, prog.symbols(), &mut rng);
+        attempts += 1;
+        let Ok(v) = prog.eval(&pt) else { continue };
+        for st in states.iter_mut().flatten().filter(|st| !st.done) {
+            st.primes.push(pt.prime);
+            let block = v[st.offset..st.offset + st.nr * st.nc].to_vec();
+            let (r, prow, pcol) = eliminate(block, st.nr, st.nc, pt.prime);
+            if st.best.as_ref().is_none_or(|b| r > b.0) {
+                st.best = Some((r, prow, pcol));
+            }
+            let rank = st.best.as_ref().map_or(0, |b| b.0);
+            st.done = rank == st.nr.min(st.nc)
+                || minor_error(st, rank) <= TARGET_ERROR
+                || st.primes.len() >= MAX_POINTS;
+        }
+    }
+    states
+        .into_iter()
+        .map(|st| {
+            let st = st?;
+            let full_rank = st.nr.min(st.nc);
+            if full_rank == 0 {
+                return Some(ModularRank {
+                    rank: 0,
+                    full: true,
+                    points: 0,
+                    error_bound: 0.0,
+                    rows: vec![],
+                    cols: vec![],
+                });
+            }
+            let (rank, mut rows, mut cols) = st.best.clone()?;
+            rows.sort_unstable();
+            cols.sort_unstable();
+            let full = rank == full_rank;
+            Some(ModularRank {
+                rank,
+                full,
+                points: st.primes.len(),
+                error_bound: if full { 0.0 } else { minor_error(&st, rank) },
+                rows,
+                cols,
+            })
+        })
+        .collect()
+}
+
+/// Gaussian elimination of the `nr x nc` row-major matrix `a` modulo the prime `p`: its rank and
+/// the rows and columns of the pivots (a non-singular minor of that size).
+fn eliminate(mut a: Vec<u64>, nr: usize, nc: usize, p: u64) -> (usize, Vec<usize>, Vec<usize>) {
+    // row permutation tracked so pivot rows name rows of the input
+    let mut perm: Vec<usize> = (0..nr).collect();
+    let mut prow = vec![];
+    let mut pcol = vec![];
+    let mut r = 0;
+    for c in 0..nc {
+        if r == nr {
+            break;
+        }
+        let Some(piv) = (r..nr).find(|&i| a[i * nc + c] != 0) else {
+            continue;
+        };
+        if piv != r {
+            for j in 0..nc {
+                a.swap(piv * nc + j, r * nc + j);
+            }
+            perm.swap(piv, r);
+        }
+        let inv_p = inv(a[r * nc + c], p).expect("a non-zero residue modulo a prime is invertible");
+        for i in r + 1..nr {
+            let f = a[i * nc + c];
+            if f == 0 {
+                continue;
+            }
+            let f = mul(f, inv_p, p);
+            for j in c..nc {
+                let t = mul(f, a[r * nc + j], p);
+                a[i * nc + j] = add(a[i * nc + j], neg(t, p), p);
+            }
+        }
+        prow.push(perm[r]);
+        pcol.push(c);
+        r += 1;
+    }
+    (r, prow, pcol)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -629,5 +834,102 @@ mod tests {
         if let Some(p) = ModularProgram::new(&[e]) {
             assert_eq!(decide_zero(&p), ModularVerdict::Undefined);
         }
+    }
+
+    fn m(rows: &[&[&str]]) -> Vec<Vec<Expr>> {
+        rows.iter()
+            .map(|r| r.iter().map(|s| parse(s).unwrap()).collect())
+            .collect()
+    }
+
+    #[test]
+    fn rank_of_trigonometric_matrices() {
+        // row 3 = sin(x)^2 * row 1 + cos(x)^2 * row 2, written so that only
+        // sin^2 + cos^2 = 1 and the double-angle formulas reveal it
+        let a = m(&[
+            &["sin(x)", "y", "1"],
+            &["cos(y)", "x*y", "exp(x)"],
+            &[
+                "sin(x)^3 + cos(x)^2*cos(y)",
+                "(1 - cos(2*x))/2*y + x*y*cos(x)^2",
+                "sin(x)^2 + exp(x)*(1 + cos(2*x))/2",
+            ],
+        ]);
+        let r = modular_rank(&a).unwrap();
+        assert_eq!((r.rank, r.full), (2, false));
+        assert!(r.error_bound <= TARGET_ERROR, "{}", r.error_bound);
+        // the pivots name a non-singular 2x2 minor of rows 0..3
+        assert_eq!((r.rows.len(), r.cols.len()), (2, 2));
+        // perturb the third row: full rank, exact
+        let mut b = a.clone();
+        b[2][2] = &b[2][2] + Expr::sym("x");
+        let r = modular_rank(&b).unwrap();
+        assert_eq!((r.rank, r.full, r.error_bound), (3, true, 0.0));
+    }
+
+    #[test]
+    fn rank_of_integer_matrices_matches_elimination_over_q() {
+        // rank of random small integer matrices with planted dependencies, compared with a
+        // fraction-free elimination over the integers (i128, exact)
+        fn rank_exact(mut a: Vec<Vec<i128>>) -> usize {
+            let (nr, nc) = (a.len(), a[0].len());
+            let mut r = 0;
+            for c in 0..nc {
+                let Some(p) = (r..nr).find(|&i| a[i][c] != 0) else {
+                    continue;
+                };
+                a.swap(p, r);
+                for i in r + 1..nr {
+                    let (f, g) = (a[i][c], a[r][c]);
+                    let pivot_row = a[r].clone();
+                    for (v, pv) in a[i].iter_mut().zip(&pivot_row) {
+                        *v = *v * g - pv * f;
+                    }
+                    let gcd = a[i].iter().fold(0i128, |x, &y| {
+                        let (mut x, mut y) = (x.abs(), y.abs());
+                        while y != 0 {
+                            (x, y) = (y, x % y);
+                        }
+                        x
+                    });
+                    if gcd > 1 {
+                        a[i].iter_mut().for_each(|v| *v /= gcd);
+                    }
+                }
+                r += 1;
+            }
+            r
+        }
+        let mut rng = SplitMix64::new(7);
+        for case in 0..200 {
+            let nr = 1 + (rng.next_u64() % 5) as usize;
+            let nc = 1 + (rng.next_u64() % 5) as usize;
+            let mut a: Vec<Vec<i128>> = (0..nr)
+                .map(|_| (0..nc).map(|_| (rng.next_u64() % 7) as i128 - 3).collect())
+                .collect();
+            if nr > 2 && case % 2 == 0 {
+                // plant a dependency: last row = row 0 - 2 row 1
+                a[nr - 1] = (0..nc).map(|j| a[0][j] - 2 * a[1][j]).collect();
+            }
+            let e: Vec<Vec<Expr>> = a
+                .iter()
+                .map(|r| r.iter().map(|&v| Expr::int(v as i64)).collect())
+                .collect();
+            let got = modular_rank(&e).unwrap();
+            assert_eq!(got.rank, rank_exact(a.clone()), "case {case}: {a:?}");
+        }
+    }
+
+    #[test]
+    fn several_matrices_share_points_and_verdicts() {
+        let a = m(&[&["sin(x)", "cos(x)"], &["sin(2*x)", "1 + cos(2*x)"]]);
+        let b = m(&[&["x", "y"], &["y", "x"]]);
+        let both = modular_ranks(&[a.clone(), b.clone()]);
+        assert_eq!(both[0], modular_rank(&a));
+        assert_eq!(both[1], modular_rank(&b));
+        assert_eq!(both[1].as_ref().unwrap().rank, 2);
+        // an entry outside the class: no verdict for any matrix
+        let c = m(&[&["sqrt(x)"]]);
+        assert_eq!(modular_ranks(&[a, c]), vec![None, None]);
     }
 }
