@@ -53,9 +53,15 @@ impl Expr {
     }
     /// The set of symbols occurring in `self`, sorted by name.
     pub fn free_symbols(&self) -> BTreeSet<Symbol> {
+        Expr::free_symbols_of(std::slice::from_ref(self))
+    }
+
+    /// The symbols occurring in any of `exprs`, one pass over their shared DAG (a node
+    /// shared by several of them is visited once).
+    pub fn free_symbols_of(exprs: &[Expr]) -> BTreeSet<Symbol> {
         let mut out = BTreeSet::new();
         let mut seen = FxHashSet::default();
-        let mut stack = vec![self.clone()];
+        let mut stack: Vec<&Expr> = exprs.iter().collect();
         while let Some(e) = stack.pop() {
             if e.mask() == 0 || !seen.insert(e.ptr()) {
                 continue;
@@ -63,7 +69,7 @@ impl Expr {
             if let Node::Sym(s) = e.node() {
                 out.insert(s.clone());
             }
-            stack.extend(e.children().iter().cloned());
+            stack.extend(e.children().iter());
         }
         out
     }

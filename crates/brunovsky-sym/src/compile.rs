@@ -363,13 +363,11 @@ pub fn compile(exprs: &[Expr], inputs: &[Symbol]) -> Result<Compiled, SymError> 
         let r = b.fresh();
         b.regs.entry(Expr::symbol(s)).or_insert(r);
     }
-    for e in exprs {
-        for s in e.free_symbols() {
-            if !inputs.contains(&s) {
-                return Err(SymError::UnboundSymbol {
-                    name: s.name().to_string(),
-                });
-            }
+    for s in Expr::free_symbols_of(exprs) {
+        if !inputs.contains(&s) {
+            return Err(SymError::UnboundSymbol {
+                name: s.name().to_string(),
+            });
         }
     }
     let mut outputs = Vec::with_capacity(exprs.len());
