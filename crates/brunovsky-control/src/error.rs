@@ -185,6 +185,65 @@ pub enum ControlError {
         /// The time.
         t: f64,
     },
+    /// `--shard auto` found no scheduler's array variables in the environment.
+    #[error(
+        "no scheduler array variables are set (looked for {looked_for}); run inside a Slurm array job, \
+         a Kubernetes Indexed Job or an AWS Batch array job, or give the shard as k/n"
+    )]
+    NoScheduler {
+        /// The variables looked for.
+        looked_for: String,
+    },
+    /// A scheduler's array variable is malformed or inconsistent with the others.
+    #[error("{variable}={value}: {valid}")]
+    SchedulerVariable {
+        /// The variable (or variables).
+        variable: String,
+        /// Its value.
+        value: String,
+        /// What would be valid.
+        valid: String,
+    },
+    /// A sweep shard file cannot be read as one (header, column line or rows).
+    #[error("{source_name}: {message}")]
+    ShardFile {
+        /// The file (or other source) name.
+        source_name: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// Shard files of different sweeps (definition hash, grid size or shard count) were given to one merge.
+    #[error(
+        "{first} and {other} are shards of different sweeps ({first_sweep} vs {other_sweep}); \
+         merge only the shards of one sweep"
+    )]
+    MixedSweeps {
+        /// The first file.
+        first: String,
+        /// What the first file's header says.
+        first_sweep: String,
+        /// The file that differs.
+        other: String,
+        /// What its header says.
+        other_sweep: String,
+    },
+    /// The shards given to a merge are not each of `0..count` exactly once.
+    #[error(
+        "sweep {sweep}: {count} shards expected, {}{}{}",
+        if missing.is_empty() { String::new() } else { format!("missing shard(s) {}", list(missing)) },
+        if missing.is_empty() || duplicated.is_empty() { "" } else { "; " },
+        if duplicated.is_empty() { String::new() } else { format!("duplicated: {}", duplicated.join("; ")) }
+    )]
+    IncompleteShards {
+        /// The sweep's definition hash.
+        sweep: String,
+        /// The shard count in the headers.
+        count: usize,
+        /// Shard indices absent from the inputs.
+        missing: Vec<usize>,
+        /// Each shard given more than once, as `k in FILE, FILE`.
+        duplicated: Vec<String>,
+    },
     /// An integrator failed.
     #[error(transparent)]
     Ode(#[from] brunovsky_ode::OdeError),
@@ -197,4 +256,13 @@ pub enum ControlError {
     /// An error of the expression engine.
     #[error(transparent)]
     Sym(#[from] brunovsky_sym::SymError),
+}
+
+/// `0, 2, 5` (the first 20, then `…`).
+fn list(v: &[usize]) -> String {
+    let mut s: Vec<String> = v.iter().take(20).map(|i| i.to_string()).collect();
+    if v.len() > 20 {
+        s.push(format!("… ({} in all)", v.len()));
+    }
+    s.join(", ")
 }

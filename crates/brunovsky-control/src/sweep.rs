@@ -16,8 +16,17 @@
 //!   configurations × targets) and [`computed_torque_sweep`] (gains × initial
 //!   configurations × mass errors), each giving [`RunMetrics`] per point.
 //!
+//! - Sweeps beyond one machine: [`scheduler_shard`] reads a shard from a
+//!   scheduler's array variables (Slurm, Kubernetes Indexed Jobs, AWS Batch);
+//!   a [`ShardTable`] is one shard's rows behind a header naming the sweep
+//!   (a [`SweepDefinition`] hash), the shard and the count, written with
+//!   [`write_atomic`]; [`merge_shards`] checks that all shards of one sweep are
+//!   there once and gives the table the unsharded run writes.
+//!
 //! Each run is a pure function of its point, so a row is bit-for-bit the
-//! same with 1 or 2 threads and in any shard.
+//! same with 1 or 2 threads and in any shard; a random point takes its seed
+//! from its global index ([`point_seed`]), never from a generator shared along
+//! the shard, so it too is the same in any shard.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -30,6 +39,32 @@ use crate::computed_torque::{ComputedTorque, mass_error, simulate_computed_torqu
 use crate::error::ControlError;
 use crate::rmrc::{RmrcMethod, rmrc_run};
 use crate::trajectory::Trajectory;
+
+mod scheduler;
+mod shard_file;
+
+pub use scheduler::{SCHEDULER_VARIABLES, Scheduler, scheduler_shard};
+pub use shard_file::{
+    ShardHeader, ShardTable, SweepDefinition, TableFormat, fnv1a64, merge_shards, write_atomic,
+};
+
+/// The seed of point `index` of a random sweep started from `seed`: the
+/// `index`-th output (0-based) of [`brunovsky_sym::zero::SplitMix64`] started at
+/// `seed`, computed in O(1) (the generator's state after `index + 1` steps is
+/// `seed + (index + 1) * 0x9e3779b97f4a7c15`). A shard draws its points'
+/// values from their own seeds, so a row does not depend on the shard count.
+///
+/// # Examples
+/// ```
+/// use brunovsky_control::sweep::point_seed;
+/// let mut g = brunovsky_sym::zero::SplitMix64::new(42);
+/// let stream: Vec<u64> = (0..5).map(|_| g.next_u64()).collect();
+/// assert_eq!(stream[3], point_seed(42, 3));
+/// ```
+pub fn point_seed(seed: u64, index: usize) -> u64 {
+    const GAMMA: u64 = 0x9e37_79b9_7f4a_7c15;
+    brunovsky_sym::zero::SplitMix64::new(seed.wrapping_add((index as u64).wrapping_mul(GAMMA))).next_u64()
+}
 
 /// How a [`Shard`] picks its indices.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -482,6 +517,14 @@ mod tests {
         }
         assert!(Shard::new(3, 3, ShardMode::Strided).is_err());
         assert!(Shard::new(0, 0, ShardMode::Contiguous).is_err());
+    }
+
+    #[test]
+    fn point_seeds_are_the_generator_stream() {
+        let mut g = brunovsky_sym::zero::SplitMix64::new(7);
+        for i in 0..100 {
+            assert_eq!(g.next_u64(), point_seed(7, i), "index {i}");
+        }
     }
 
     #[test]
