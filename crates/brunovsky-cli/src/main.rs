@@ -183,7 +183,7 @@ enum Command {
         #[arg(long, value_enum, default_value_t = Format::Text)]
         format: Format,
     },
-    /// Sweeps: RMRC convergence over a grid, or pole scales of the feedback-linearized loop.
+    /// Sweeps: RMRC convergence over a grid, or pole scales of the feedback-linearized loop; merge of shards.
     #[command(subcommand)]
     Sweep(SweepCommand),
 }
@@ -222,6 +222,13 @@ enum SweepCommand {
         /// A run converges when |r_d - r| at the end is below this (m).
         #[arg(long, default_value_t = 1e-3, allow_hyphen_values = true)]
         tol: f64,
+        /// Instead of the q1 x q2 grid, N configurations drawn uniformly from the box of the axes' ends
+        /// (sample j from the seed and j alone, so the same in any shard); 0 = the grid.
+        #[arg(long, default_value_t = 0)]
+        samples: usize,
+        /// Seed of --samples.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
         #[command(flatten)]
         common: SweepArgs,
         #[command(flatten)]
@@ -257,6 +264,18 @@ enum SweepCommand {
         #[command(flatten)]
         solver: SolverArgs,
     },
+    /// Merge the shard files of one sweep (written with -o) into the file the unsharded run writes.
+    #[command(
+        after_help = "Example:\n  brunovsky sweep merge out/shard-*.csv -o out/sweep.csv\n\nRefuses shards of different sweeps, and names missing and duplicated shards."
+    )]
+    Merge {
+        /// The shard files (any order).
+        #[arg(required = true)]
+        files: Vec<String>,
+        /// The merged file (written atomically).
+        #[arg(short = 'o', long = "out")]
+        out: String,
+    },
 }
 
 #[derive(clap::Args)]
@@ -264,9 +283,16 @@ struct SweepArgs {
     /// Worker threads (0 = one per core).
     #[arg(long, default_value_t = 0)]
     threads: usize,
-    /// Run only shard `k/n` (0-based, strided) of the grid.
+    /// Run only shard `k/n` (0-based, strided) of the grid, or `auto`: the shard from SLURM_ARRAY_TASK_*,
+    /// JOB_COMPLETION_INDEX (with --shards) or AWS_BATCH_JOB_ARRAY_*.
     #[arg(long)]
     shard: Option<String>,
+    /// The shard count for `--shard auto` where the scheduler does not say it (Kubernetes Indexed Jobs).
+    #[arg(long)]
+    shards: Option<usize>,
+    /// Write the table to FILE atomically, behind a header naming the sweep and the shard (for `sweep merge`).
+    #[arg(short = 'o', long = "out")]
+    out: Option<String>,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -376,6 +402,8 @@ fn run(cli: Cli) -> Result<(String, u8)> {
             sigma_min,
             tspan,
             tol,
+            samples,
+            seed,
             common,
             solver,
         }) => {
@@ -389,8 +417,12 @@ fn run(cli: Cli) -> Result<(String, u8)> {
                 sigma_min,
                 tspan: &tspan,
                 tol,
+                samples,
+                seed,
                 threads: common.threads,
                 shard: common.shard.as_deref(),
+                shards: common.shards,
+                out: common.out.as_deref(),
                 solver: solver.opts(Solver::Ode45),
                 format: common.format,
                 progress: !common.quiet,
@@ -418,12 +450,15 @@ fn run(cli: Cli) -> Result<(String, u8)> {
                 band,
                 threads: common.threads,
                 shard: common.shard.as_deref(),
+                shards: common.shards,
+                out: common.out.as_deref(),
                 solver: solver.opts(Solver::Dp45),
                 format: common.format,
                 progress: !common.quiet,
             };
             (sweep::run_poles(&o)?, 0)
         }
+        Command::Sweep(SweepCommand::Merge { files, out }) => (sweep::merge(&files, &out)?, 0),
     })
 }
 

@@ -1,8 +1,19 @@
 //! `brunovsky sweep`: RMRC convergence over a grid of initial configurations
 //! and targets, in parallel (rayon), sharded for cluster schedulers, with a
 //! progress bar on stderr.
+//!
+//! Beyond one machine: `--shard auto` takes the shard from the scheduler's
+//! array variables ([`brunovsky_control::sweep::scheduler_shard`]); `-o FILE`
+//! writes the table atomically behind a header naming the sweep (a hash of
+//! everything that determines its rows), the shard and the count; `sweep merge`
+//! joins the shards of one sweep into the file the unsharded `-o` run writes.
 
-use brunovsky_control::sweep::{Shard, ShardMode, configuration_grid, linspace, rmrc_grid, rmrc_sweep};
+use std::path::Path;
+
+use brunovsky_control::sweep::{
+    Shard, ShardMode, ShardTable, SweepDefinition, TableFormat, configuration_grid, linspace, merge_shards,
+    point_seed, rmrc_grid, rmrc_sweep, scheduler_shard, write_atomic,
+};
 use brunovsky_plants::TwoLinkArm;
 use nalgebra::Vector2;
 use serde_json::json;
@@ -56,19 +67,35 @@ pub fn axis(arg: &str, text: &str) -> Result<Vec<f64>> {
     Ok(linspace(lo, hi, n))
 }
 
-/// `k/n`: run the `k`-th of `n` shards (0-based, strided).
-pub fn shard(text: Option<&str>) -> Result<Shard> {
+/// `k/n`: run the `k`-th of `n` shards (0-based, strided); `auto`: the shard
+/// from the scheduler's variables, `shards` giving the count where the
+/// scheduler does not (`--shards`, only with `auto`).
+pub fn shard(text: Option<&str>, shards: Option<usize>) -> Result<Shard> {
+    if text.map(str::trim) == Some("auto") {
+        return scheduler_shard(|k| std::env::var(k).ok(), shards)
+            .map(|(s, _)| s)
+            .map_err(|e| CliError::arg("--shard auto", e.to_string()));
+    }
+    if let Some(n) = shards {
+        return Err(CliError::arg(
+            "--shards",
+            format!("--shards {n} is only for --shard auto (`--shard k/n` says the count itself)"),
+        ));
+    }
     let Some(text) = text else {
         return Ok(Shard::new(0, 1, ShardMode::Strided)?);
     };
-    let (k, n) = text
-        .split_once('/')
-        .ok_or_else(|| CliError::arg("--shard", format!("`{text}`: expected `k/n`, e.g. `0/4`")))?;
+    let (k, n) = text.split_once('/').ok_or_else(|| {
+        CliError::arg(
+            "--shard",
+            format!("`{text}`: expected `k/n`, e.g. `0/4`, or `auto`"),
+        )
+    })?;
     let parse = |s: &str| {
         s.trim().parse::<usize>().map_err(|_| {
             CliError::arg(
                 "--shard",
-                format!("`{text}`: expected whole numbers `k/n` with k < n"),
+                format!("`{text}`: expected whole numbers `k/n` with k < n, or `auto`"),
             )
         })
     };
@@ -99,10 +126,18 @@ pub struct SweepOpts<'a> {
     pub tspan: &'a str,
     /// Convergence tolerance on `|r_d - r|`.
     pub tol: f64,
+    /// Random configurations instead of the grid (0 = the grid).
+    pub samples: usize,
+    /// Seed of the random configurations.
+    pub seed: u64,
     /// Threads (0 = all cores).
     pub threads: usize,
-    /// Shard `k/n`.
+    /// Shard `k/n` or `auto`.
     pub shard: Option<&'a str>,
+    /// The shard count for `auto`.
+    pub shards: Option<usize>,
+    /// Write the table to this file (with a shard header) instead of stdout.
+    pub out: Option<&'a str>,
     /// Integrator.
     pub solver: SolverOpts,
     /// csv or json (lines).
@@ -128,12 +163,31 @@ pub fn run(o: &SweepOpts<'_>) -> Result<String> {
         ));
     }
     let methods: Vec<_> = o.methods.iter().map(|m| method(*m, o.mu, o.sigma_min)).collect();
-    let shard = shard(o.shard)?;
+    let shard = shard(o.shard, o.shards)?;
+    let configurations = if o.samples == 0 {
+        q1.len() as u128 * q2.len() as u128
+    } else {
+        o.samples as u128
+    };
     // counted before the grid is built, so that a huge product is refused, not allocated
-    let runs = (methods.len() as u128 * q1.len() as u128 * q2.len() as u128 * targets.len() as u128)
-        .div_ceil(shard.count() as u128);
+    let runs =
+        (methods.len() as u128 * configurations * targets.len() as u128).div_ceil(shard.count() as u128);
     check_runs(usize::try_from(runs).unwrap_or(usize::MAX))?;
-    let points = rmrc_grid(&methods, &[o.lambda], &configuration_grid(&q1, &q2), &targets);
+    let q0s = if o.samples == 0 {
+        configuration_grid(&q1, &q2)
+    } else {
+        // sample j from its own seed: the same configuration in any shard
+        let (a, b) = (q1[0], q1[q1.len() - 1]);
+        let (c, d) = (q2[0], q2[q2.len() - 1]);
+        (0..o.samples)
+            .map(|j| {
+                let mut g = brunovsky_sym::zero::SplitMix64::new(point_seed(o.seed, j));
+                let x = g.uniform(a, b);
+                Vector2::new(x, g.uniform(c, d))
+            })
+            .collect()
+    };
+    let points = rmrc_grid(&methods, &[o.lambda], &q0s, &targets);
     let arm = TwoLinkArm::default();
     let total = shard.indices(points.len()).len();
     let bar = progress_bar(o.progress, total);
@@ -152,7 +206,7 @@ pub fn run(o: &SweepOpts<'_>) -> Result<String> {
         Some(&tick)
     )));
     bar.finish_and_clear();
-    Ok(match o.format {
+    let body = match o.format {
         Format::Json => {
             let mut s = String::new();
             for r in &rows {
@@ -176,7 +230,73 @@ pub fn run(o: &SweepOpts<'_>) -> Result<String> {
             s
         }
         _ => brunovsky_control::sweep::rmrc_csv(&rows),
-    })
+    };
+    let labels: Vec<String> = methods.iter().map(|m| m.label()).collect();
+    let flat_targets: Vec<f64> = targets.iter().flat_map(|t| [t[0], t[1]]).collect();
+    let definition = SweepDefinition::new("rmrc")
+        .str("version", env!("CARGO_PKG_VERSION"))
+        .str("methods", &labels.join("\n"))
+        .f64s("lambda", &[o.lambda])
+        .f64s("q1", &q1)
+        .f64s("q2", &q2)
+        .u64("samples", o.samples as u64)
+        .u64("seed", if o.samples == 0 { 0 } else { o.seed })
+        .f64s("targets", &flat_targets)
+        .f64s("tspan", &ts)
+        .f64s("tol", &[o.tol])
+        .str("solver", &format!("{:?}", o.solver))
+        .finish();
+    emit("rmrc", definition, shard, points.len(), o.format, body, o.out)
+}
+
+/// The table on stdout, or (with `-o FILE`) in FILE behind its shard header,
+/// written atomically (then nothing on stdout).
+fn emit(
+    kind: &str,
+    definition: u64,
+    shard: Shard,
+    points: usize,
+    format: Format,
+    body: String,
+    out: Option<&str>,
+) -> Result<String> {
+    let Some(out) = out else { return Ok(body) };
+    let format = match format {
+        Format::Json => TableFormat::JsonLines,
+        _ => TableFormat::Csv,
+    };
+    let definition = SweepDefinition::new(kind)
+        .u64("definition", definition)
+        .str("format", if format == TableFormat::Csv { "csv" } else { "json" })
+        .finish();
+    let table = ShardTable::from_body(out, kind, definition, shard, points, format, &body)?;
+    write_atomic(Path::new(out), table.render().as_bytes()).map_err(|e| CliError::File {
+        path: out.into(),
+        message: format!("cannot write the shard file: {e}"),
+    })?;
+    Ok(String::new())
+}
+
+/// `sweep merge FILES... -o OUT`: reads the shard files, checks they are all
+/// shards of one sweep, each once, and writes (atomically) the table the
+/// unsharded `-o` run writes; nothing on stdout.
+pub fn merge(files: &[String], out: &str) -> Result<String> {
+    let tables = files
+        .iter()
+        .map(|f| {
+            let text = std::fs::read_to_string(f).map_err(|e| CliError::File {
+                path: f.clone(),
+                message: format!("cannot read the shard file: {e}"),
+            })?;
+            Ok((f.clone(), ShardTable::parse(f, &text)?))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let merged = merge_shards(&tables)?;
+    write_atomic(Path::new(out), merged.render().as_bytes()).map_err(|e| CliError::File {
+        path: out.into(),
+        message: format!("cannot write the merged file: {e}"),
+    })?;
+    Ok(String::new())
 }
 
 fn finite_or_null(v: f64) -> serde_json::Value {
@@ -205,8 +325,12 @@ pub struct PoleSweepOpts<'a> {
     pub band: f64,
     /// Threads.
     pub threads: usize,
-    /// Shard.
+    /// Shard `k/n` or `auto`.
     pub shard: Option<&'a str>,
+    /// The shard count for `auto`.
+    pub shards: Option<usize>,
+    /// Write the table to this file (with a shard header) instead of stdout.
+    pub out: Option<&'a str>,
     /// Integrator.
     pub solver: SolverOpts,
     /// csv or json lines.
@@ -226,11 +350,14 @@ struct PoleRow {
     failure: Option<String>,
 }
 
+/// A pole sweep's rows, its shard, its point count and its definition.
+type PoleSweep = (Vec<(usize, PoleRow)>, Shard, usize, SweepDefinition);
+
 fn pole_sweep_n<const N: usize>(
     o: &PoleSweepOpts<'_>,
     sys: &brunovsky_lie::ControlAffine,
     h: &brunovsky_sym::Expr,
-) -> Result<Vec<(usize, PoleRow)>> {
+) -> Result<PoleSweep> {
     use brunovsky_control::feedback::{FeedbackLinearizingController, LinearizedLoop};
     use brunovsky_ode::Integrator;
     let x0 = nalgebra::SVector::<f64, N>::from_column_slice(&args::vector_n("--x0", o.x0, N)?);
@@ -263,7 +390,7 @@ fn pole_sweep_n<const N: usize>(
     // derive once; each run only changes the gains
     let lin = brunovsky_lie::FeedbackLinearization::new(sys, h)?;
     let times: Vec<f64> = (0..=2000).map(|i| o.t_end * i as f64 / 2000.0).collect();
-    let shard = shard(o.shard)?;
+    let shard = shard(o.shard, o.shards)?;
     let total = shard.indices(scales.len()).len();
     let bar = progress_bar(o.progress, total);
     let tick = |_: usize, _: usize| bar.inc(1);
@@ -325,7 +452,13 @@ fn pole_sweep_n<const N: usize>(
         })
     }));
     bar.finish_and_clear();
-    Ok(rows)
+    let definition = SweepDefinition::new("poles")
+        .f64s("x0", x0.as_slice())
+        .f64s("poles", &base)
+        .f64s("scales", &scales)
+        .f64s("t_end", &[o.t_end])
+        .f64s("band", &[o.band]);
+    Ok((rows, shard, scales.len(), definition))
 }
 
 fn progress_bar(show: bool, total: usize) -> indicatif::ProgressBar {
@@ -353,7 +486,7 @@ pub fn run_poles(o: &PoleSweepOpts<'_>) -> Result<String> {
     }
     crate::util::require_numbers(&sys, "simulation")?;
     let h = crate::simulate::choose_output(&sys, o.output)?;
-    let rows = match sys.n() {
+    let (rows, shard, points, definition) = match sys.n() {
         1 => pole_sweep_n::<1>(o, &sys, &h)?,
         2 => pole_sweep_n::<2>(o, &sys, &h)?,
         3 => pole_sweep_n::<3>(o, &sys, &h)?,
@@ -367,7 +500,7 @@ pub fn run_poles(o: &PoleSweepOpts<'_>) -> Result<String> {
             )));
         }
     };
-    Ok(match o.format {
+    let body = match o.format {
         Format::Json => rows
             .iter()
             .map(|(i, r)| {
@@ -401,5 +534,16 @@ pub fn run_poles(o: &PoleSweepOpts<'_>) -> Result<String> {
             }
             s
         }
-    })
+    };
+    let file = std::fs::read(o.system).map_err(|e| CliError::File {
+        path: o.system.into(),
+        message: format!("cannot read: {e}"),
+    })?;
+    let definition = definition
+        .str("version", env!("CARGO_PKG_VERSION"))
+        .bytes("system", &file)
+        .str("output", &h.to_text())
+        .str("solver", &format!("{:?}", o.solver))
+        .finish();
+    emit("poles", definition, shard, points, o.format, body, o.out)
 }
