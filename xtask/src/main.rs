@@ -3,9 +3,12 @@
 //! - `report [--out DIR] [--quick]`: build the report (`report.rs`).
 //! - `bench-compare …`: benchmark comparisons (`bench_compare.rs`; `--scaling`: time against the
 //!   state dimension, `bench_compare/scaling.rs`).
+//! - `slurm [--shards N]`: run `deploy/slurm/submit.sh` on a real Slurm and check the merged
+//!   sweep against the unsharded run (`slurm.rs`); skipped with a message where Slurm is absent.
 
 mod bench_compare;
 mod report;
+mod slurm;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -21,12 +24,15 @@ fn main() -> ExitCode {
     match args.first().map(String::as_str) {
         Some("report") => report::main(&project_root(), &args[1..]),
         Some("bench-compare") => bench_compare::main(&project_root(), &args[1..]),
+        Some("slurm") => slurm::main(&project_root(), &args[1..]),
         Some(other) => {
-            eprintln!("xtask: unknown task `{other}`; valid tasks: report, bench-compare");
+            eprintln!("xtask: unknown task `{other}`; valid tasks: report, bench-compare, slurm");
             ExitCode::from(2)
         }
         None => {
-            eprintln!("usage: cargo xtask report [--out DIR] [--quick] | cargo xtask bench-compare [..]");
+            eprintln!(
+                "usage: cargo xtask report [--out DIR] [--quick] | cargo xtask bench-compare [..] | cargo xtask slurm [--shards N]"
+            );
             ExitCode::from(2)
         }
     }
