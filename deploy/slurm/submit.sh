@@ -16,6 +16,9 @@ shift
 shards=${SHARDS:-4}
 mkdir -p "$dir/logs"
 dir=$(cd "$dir" && pwd)
+marker="$dir/logs/.submitted"
+touch "$marker"
+sleep 1 # file times have 1 s resolution on some file systems: the merge's file must be newer
 array=$(sbatch --parsable --array="0-$((shards - 1))" --export=ALL \
   --output="$dir/logs/%x-%A_%a.log" "$here/sweep.sbatch" "$dir" "$@")
 array=${array%%;*}
@@ -25,3 +28,11 @@ if [ "${SUBMIT_WAIT:-0}" = 1 ]; then wait_flag=(--wait); fi
 merge=$(sbatch --parsable "${wait_flag[@]}" --dependency="afterok:$array" --kill-on-invalid-dep=yes \
   --export=ALL --output="$dir/logs/%x-%j.log" "$here/merge.sbatch" "$dir")
 echo "submitted merge job ${merge%%;*} after array job $array: $dir/sweep.*"
+if [ "${SUBMIT_WAIT:-0}" = 1 ]; then
+  # a failed array task cancels the merge, and `sbatch --wait` then returns 0: check for its file
+  for f in "$dir"/sweep.csv "$dir"/sweep.json; do
+    if [ "$f" -nt "$marker" ]; then exit 0; fi
+  done
+  echo "submit.sh: the merge did not run (an array task failed?); see $dir/logs/" >&2
+  exit 1
+fi

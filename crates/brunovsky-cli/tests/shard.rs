@@ -317,7 +317,7 @@ fn missing_duplicated_mixed_and_damaged_shards_are_refused() {
     let plain = dir.join("plain.csv");
     std::fs::write(&plain, &run(&RMRC, &[]).stdout).unwrap();
     fails_naming(
-        &merge(&[plain.clone()], &out),
+        &merge(std::slice::from_ref(&plain), &out),
         &[&s(&plain), "not a sweep shard header"],
     );
     assert!(
