@@ -6,18 +6,9 @@
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 
-/// Every variable `--shard auto` reads: cleared in each child, so that a test
-/// run inside a real array job sees only what the test sets.
-const SCHEDULER_VARIABLES: [&str; 8] = [
-    "SLURM_ARRAY_TASK_ID",
-    "SLURM_ARRAY_TASK_MIN",
-    "SLURM_ARRAY_TASK_MAX",
-    "SLURM_ARRAY_TASK_STEP",
-    "SLURM_ARRAY_TASK_COUNT",
-    "JOB_COMPLETION_INDEX",
-    "AWS_BATCH_JOB_ARRAY_INDEX",
-    "AWS_BATCH_JOB_ARRAY_SIZE",
-];
+// every variable `--shard auto` reads: cleared in each child, so that a test
+// run inside a real array job sees only what the test sets
+use brunovsky_control::sweep::SCHEDULER_VARIABLES;
 
 /// 2 laws x 3 x 3 configurations x 2 targets = 36 runs.
 const RMRC: [&str; 9] = [
