@@ -2,13 +2,14 @@
 
 use std::collections::HashMap;
 
-use brunovsky_lie::{ControlAffine, Derivation, FailReason, Region, Verdict};
+use brunovsky_control::lyapunov::Stability;
+use brunovsky_lie::{ControlAffine, Derivation, FailReason, Region, Verdict, ZeroDynamics};
 use brunovsky_sym::{Expr, Symbol};
 use serde_json::{Value, json};
 
 use crate::args;
 use crate::error::{CliError, Result};
-use crate::util::{Format, expr_json, exprs_json, load, parse_expr_for};
+use crate::util::{Format, expr_json, exprs_json, load_file, parse_expr_for};
 
 /// Options of `analyze` (see `brunovsky analyze --help`).
 pub struct AnalyzeOpts<'a> {
@@ -31,9 +32,12 @@ pub struct AnalyzeOpts<'a> {
 /// The most random sample points `--samples` may ask for.
 pub const MAX_SAMPLES: usize = 100_000;
 
-/// The region of `--box`, `--samples`, `--seed`.
+/// The region of `--box`, `--samples`, `--seed`, over the base box `base` (a system
+/// file's `[region]`, one entry per state; `&[]` for none): states not in `--box` take
+/// their `base` interval, else `args::DEFAULT_INTERVAL`.
 pub fn region_for(
     sys: &ControlAffine,
+    base: &[Option<(f64, f64)>],
     region_box: Option<&str>,
     samples: usize,
     seed: u64,
@@ -44,7 +48,7 @@ pub fn region_for(
             format!("{samples} is too many: at most {MAX_SAMPLES}"),
         ));
     }
-    let bounds = args::state_box("--box", region_box, &sys.states)?;
+    let bounds = args::state_box_over("--box", region_box, &sys.states, base)?;
     Ok(Region::new(bounds)?.with_random(samples, seed))
 }
 
@@ -67,11 +71,6 @@ pub fn bindings_at(sys: &ControlAffine, x: &[f64], what: &str) -> Result<HashMap
     Ok(b)
 }
 
-fn eval(e: &Expr, b: &HashMap<Symbol, f64>, what: &str) -> Result<f64> {
-    e.eval(b)
-        .map_err(|err| CliError::Analysis(format!("{what} cannot be evaluated at the given state: {err}")))
-}
-
 fn reason_text(r: &FailReason) -> String {
     match r {
         FailReason::RankDeficient { rank } => format!("rank M = {rank} < n"),
@@ -92,26 +91,38 @@ fn verdict_text(v: Verdict) -> &'static str {
 
 /// Runs `analyze` and returns the text to print.
 pub fn run(o: &AnalyzeOpts<'_>) -> Result<String> {
-    let sys = load(o.system)?;
+    let file = load_file(o.system)?;
+    let sys = file.system;
     if sys.m() != 1 {
-        return analyze_mimo(&sys, o);
+        return analyze_mimo(&sys, &file.region, o);
     }
-    let region = region_for(&sys, o.region_box, o.samples, o.seed)?;
+    let region = region_for(&sys, &file.region, o.region_box, o.samples, o.seed)?;
     let output = match o.output {
         Some(text) => Some(parse_expr_for(&sys, "--output", text)?),
         None => sys.outputs.first().cloned(),
     };
     let d = Derivation::run(&sys, output.as_ref(), &region)?;
+    let io = io_part(&d, &region);
     let at = match o.at {
-        Some(text) => Some(values_at(&d, &region, &args::vector_n("--at", text, sys.n())?)?),
+        Some(text) => Some(values_at(
+            &d,
+            io.as_ref(),
+            &region,
+            &args::vector_n("--at", text, sys.n())?,
+        )?),
         None => None,
     };
     Ok(match o.format {
         Format::Text | Format::Markdown => {
+            let mut body = d.to_text();
+            body.push_str(&search_text(&d));
+            if let Some(io) = &io {
+                body.push_str(&io.text());
+            }
             let mut s = if o.format == Format::Markdown {
-                format!("# Analysis of {}\n\n```text\n{}```\n", sys.name, d.to_text())
+                format!("# Analysis of {}\n\n```text\n{}```\n", sys.name, body)
             } else {
-                d.to_text()
+                body
             };
             if let Some(at) = &at {
                 s.push_str(&values_text(at));
@@ -121,6 +132,12 @@ pub fn run(o: &AnalyzeOpts<'_>) -> Result<String> {
         Format::Latex => d.to_latex(),
         Format::Json => {
             let mut v = json_of(&d);
+            if let Some(io) = &io {
+                io.fill_json(&mut v);
+            }
+            if d.output.is_none() {
+                v["note"] = json!(no_output_note(&d));
+            }
             if let Some(at) = at {
                 v["at"] = at;
             }
@@ -145,63 +162,174 @@ fn values_text(at: &Value) -> String {
     for row in at["M"].as_array().into_iter().flatten() {
         s.push_str(&format!("  [{}]\n", list(row)));
     }
+    if let Some(r) = at["rank_M"].as_u64() {
+        s.push_str(&format!("rank M = {r} of {}\n", at["n"]));
+    }
+    let t_name = if at["T_partial"] == true {
+        "T (partial, r < n)"
+    } else {
+        "T"
+    };
     s.push_str(&format!(
-        "T = ({})\nalpha = {}\nbeta = {}\n",
+        "{t_name} = ({})\nalpha = {}\nbeta = {}\n",
         list(&at["T"]),
         at["alpha"],
         at["beta"]
     ));
+    for why in at["undefined"].as_object().into_iter().flat_map(|o| o.values()) {
+        s.push_str(&format!("undefined: {}\n", why.as_str().unwrap_or_default()));
+    }
     if let Some(w) = at["warning"].as_str() {
         s.push_str(&format!("warning: {w}\n"));
     }
     s
 }
 
-/// `M`, `T`, `alpha`, `beta` at a state, as numbers.
-/// `--at` warns when `|L_g L_f^(n-1) h(x)|` is below this fraction of its largest
-/// value on the region's sample: `beta = 1/L_g L_f^(n-1) h` is then huge and the
+/// `--at` warns when `|L_g L_f^(r-1) h(x)|` is below this fraction of its largest
+/// value on the region's sample: `beta = 1/L_g L_f^(r-1) h` is then huge and the
 /// state is (numerically) on the singular set.
 pub const NEAR_SINGULAR_RTOL: f64 = 1e-8;
 
-fn values_at(d: &Derivation, region: &Region, x: &[f64]) -> Result<Value> {
+/// One value at a point: the number, or `null` and why it is not defined there
+/// (an evaluation error such as a division by zero, or a non-finite result).
+fn value_at(e: &Expr, b: &HashMap<Symbol, f64>) -> std::result::Result<f64, String> {
+    match e.eval(b) {
+        Ok(v) if v.is_finite() => Ok(v),
+        Ok(v) => Err(format!("its value is {v}")),
+        Err(err) => Err(err.to_string()),
+    }
+}
+
+/// Values of `es` (`null` where undefined); the undefined ones are added to `undefined`
+/// under `name[i]`.
+fn values_json(
+    es: &[Expr],
+    b: &HashMap<Symbol, f64>,
+    name: &str,
+    undefined: &mut serde_json::Map<String, Value>,
+) -> Value {
+    Value::Array(
+        es.iter()
+            .enumerate()
+            .map(|(i, e)| match value_at(e, b) {
+                Ok(v) => json!(v),
+                Err(why) => {
+                    undefined.insert(
+                        format!("{name}[{i}]"),
+                        json!(format!("{name}[{i}] = {e} is not defined here: {why}")),
+                    );
+                    Value::Null
+                }
+            })
+            .collect(),
+    )
+}
+
+/// The numeric rank of a matrix of JSON values (`None` when an entry is `null`).
+fn rank_of(rows: &[Value]) -> Option<usize> {
+    let m: Option<Vec<Vec<f64>>> = rows
+        .iter()
+        .map(|r| r.as_array().and_then(|r| r.iter().map(Value::as_f64).collect()))
+        .collect();
+    brunovsky_lie::numeric_rank(&m?, brunovsky_lie::RankTolerance::default())
+        .ok()
+        .map(|i| i.rank)
+}
+
+/// `M`, its rank, `T`, `alpha`, `beta` at a state: every quantity that is defined
+/// there is given; the others are `null` with the reason under `undefined` (e.g. on
+/// the singular set `L_g L_f^(r-1) h(x) = 0`, `alpha` and `beta` divide by zero).
+/// For `r < n` the `T` is the partial one, `(h, ..., L_f^(r-1) h)`, and `alpha`,
+/// `beta` those of input-output linearization.
+fn values_at(d: &Derivation, io: Option<&IoPart>, region: &Region, x: &[f64]) -> Result<Value> {
     let b = bindings_at(&d.system, x, "--at")?;
-    let m: Vec<Vec<f64>> = d
-        .linearizability
-        .controllability
+    let mut undefined = serde_json::Map::new();
+    let c = &d.linearizability.controllability;
+    let m: Vec<Value> = c
         .matrix
         .iter()
-        .map(|row| row.iter().map(|e| eval(e, &b, "M")).collect::<Result<Vec<_>>>())
-        .collect::<Result<_>>()?;
-    let mut v = json!({ "x": x, "M": m });
-    if let Some(t) = &d.tuple {
-        let tv: Vec<f64> = t.t.iter().map(|e| eval(e, &b, "T")).collect::<Result<_>>()?;
-        v["T"] = json!(tv);
-        v["alpha"] = json!(eval(&t.alpha, &b, "alpha")?);
-        v["beta"] = json!(eval(&t.beta, &b, "beta")?);
-        let lead = eval(&t.lg_lf, &b, "L_g L_f^(n-1) h")?;
-        let scale = region
-            .points()
-            .iter()
-            .filter_map(|p| {
-                bindings_at(&d.system, p, "--at")
-                    .ok()
-                    .and_then(|bp| t.lg_lf.eval(&bp).ok())
-            })
-            .filter(|v| v.is_finite())
-            .fold(lead.abs(), |m, v| m.max(v.abs()));
-        let near = lead.abs() <= NEAR_SINGULAR_RTOL * scale;
-        v["leading_coefficient"] = json!(lead);
-        v["near_singular_set"] = json!(near);
-        if near {
-            v["warning"] = json!(format!(
-                "L_g L_f^(n-1) h = {lead:e} here, at most {NEAR_SINGULAR_RTOL:e} of its largest value {scale:e} on the region: the state is on the singular set and alpha, beta are not meaningful"
-            ));
-        }
-    } else {
+        .enumerate()
+        .map(|(i, row)| values_json(row, &b, &format!("M[{i}]"), &mut undefined))
+        .collect();
+    let rank = rank_of(&m);
+    let mut v = json!({ "x": x, "M": m, "rank_M": rank, "n": d.system.n() });
+    // (T, alpha, beta, leading coefficient, its name)
+    let parts: Option<(&[Expr], &Expr, &Expr, &Expr, &str)> = match (&d.tuple, io.and_then(|p| p.zd.as_ref()))
+    {
+        (Some(t), _) => Some((&t.t, &t.alpha, &t.beta, &t.lg_lf, "L_g L_f^(n-1) h")),
+        (None, Some(zd)) => Some((
+            &zd.xi,
+            &zd.alpha,
+            &zd.beta,
+            &zd.relative_degree.leading,
+            "L_g L_f^(r-1) h",
+        )),
+        _ => None,
+    };
+    let Some((t, alpha, beta, lead_e, lead_name)) = parts else {
         v["T"] = Value::Null;
         v["alpha"] = Value::Null;
         v["beta"] = Value::Null;
+        v["undefined"] = Value::Object(undefined);
+        return Ok(v);
+    };
+    v["T"] = values_json(t, &b, "T", &mut undefined);
+    if d.tuple.is_none() {
+        v["T_partial"] = json!(true);
     }
+    match value_at(lead_e, &b) {
+        Ok(lead) if lead != 0.0 => {
+            for (name, e) in [("alpha", alpha), ("beta", beta)] {
+                v[name] = match value_at(e, &b) {
+                    Ok(val) => json!(val),
+                    Err(why) => {
+                        undefined.insert(name.into(), json!(format!("{name} is not defined here: {why}")));
+                        Value::Null
+                    }
+                };
+            }
+            let scale = region
+                .points()
+                .iter()
+                .filter_map(|p| {
+                    bindings_at(&d.system, p, "--at")
+                        .ok()
+                        .and_then(|bp| lead_e.eval(&bp).ok())
+                })
+                .filter(|v| v.is_finite())
+                .fold(lead.abs(), |m, v| m.max(v.abs()));
+            let near = lead.abs() <= NEAR_SINGULAR_RTOL * scale;
+            v["leading_coefficient"] = json!(lead);
+            v["near_singular_set"] = json!(near);
+            if near {
+                v["warning"] = json!(format!(
+                    "{lead_name} = {lead:e} here, at most {NEAR_SINGULAR_RTOL:e} of its largest value {scale:e} on the region: the state is on the singular set and alpha, beta are not meaningful"
+                ));
+            }
+        }
+        lead => {
+            let why = match &lead {
+                Ok(_) => format!("{lead_name} = {lead_e} is 0 at this state"),
+                Err(w) => format!("{lead_name} = {lead_e} is not defined at this state ({w})"),
+            };
+            v["alpha"] = Value::Null;
+            v["beta"] = Value::Null;
+            v["leading_coefficient"] = lead.as_ref().map_or(Value::Null, |l| json!(l));
+            v["near_singular_set"] = json!(true);
+            undefined.insert(
+                "alpha".into(),
+                json!(format!("alpha = -L_f^r h / {lead_name} is not defined: {why}")),
+            );
+            undefined.insert(
+                "beta".into(),
+                json!(format!("beta = 1 / {lead_name} is not defined: {why}")),
+            );
+            v["warning"] = json!(format!(
+                "the state is on the singular set: {why}; the relative degree is not defined here and alpha, beta do not exist (M, its rank and T are given)"
+            ));
+        }
+    }
+    v["undefined"] = Value::Object(undefined);
     Ok(v)
 }
 
@@ -279,12 +407,183 @@ pub fn json_of(d: &Derivation) -> Value {
     })
 }
 
-/// `analyze` of a multi-input system: the controllability matrix and, for the
-/// file's outputs, the vector relative degree and the decoupling matrix.
-fn analyze_mimo(sys: &ControlAffine, o: &AnalyzeOpts<'_>) -> Result<String> {
-    let region = region_for(sys, o.region_box, o.samples, o.seed)?;
+/// What `analyze` says when no output was given and none was found.
+fn no_output_note(d: &Derivation) -> String {
+    let lin = &d.linearizability;
+    if lin.verdict == Verdict::NotLinearizable {
+        format!(
+            "no linearizing output exists: the system is not input-state linearizable ({})",
+            lin.reasons.join("; ")
+        )
+    } else {
+        format!(
+            "the system is linearizable but none of the {} candidate outputs tried (the states and their simple combinations) works; give one with --output \"h(x)\" (it must satisfy L_(ad_f^k g) h = 0 for k < n-1)",
+            d.search.tried
+        )
+    }
+}
+
+/// The text line for a missing output (empty when there is one).
+fn search_text(d: &Derivation) -> String {
+    if d.output.is_some() {
+        String::new()
+    } else {
+        format!("\nno output: {}\n", no_output_note(d))
+    }
+}
+
+/// Input-output linearization of an output with relative degree `r < n`: the partial
+/// `T = (h, ..., L_f^(r-1) h)`, the zero dynamics and their verdict at `eta = 0`.
+pub struct IoPart {
+    /// `r` and `n`.
+    pub r: usize,
+    /// The system's `n`.
+    pub n: usize,
+    /// The zero dynamics (`None` with `error` when they could not be formed).
+    pub zd: Option<ZeroDynamics>,
+    /// Why the zero dynamics could not be formed.
+    pub error: Option<String>,
+    /// The verdict of Lyapunov's indirect method on the zero dynamics at `eta = 0`, in words.
+    pub verdict: String,
+    /// The eigenvalues of the zero dynamics' Jacobian at `eta = 0`, `[re, im]`.
+    pub eigenvalues: Vec<[f64; 2]>,
+}
+
+/// The zero dynamics are formed at the region's centre (the complement `eta` is chosen
+/// there) and classified at `eta = 0` with the system's parameter values.
+fn io_part(d: &Derivation, region: &Region) -> Option<IoPart> {
+    let rd = d.relative_degree.as_ref()?;
+    let h = d.output.as_ref()?;
+    let n = d.system.n();
+    if rd.r >= n {
+        return None;
+    }
+    let centre: Vec<f64> = region.bounds.iter().map(|(a, b)| 0.5 * (a + b)).collect();
+    let mut part = IoPart {
+        r: rd.r,
+        n,
+        zd: None,
+        error: None,
+        verdict: String::new(),
+        eigenvalues: vec![],
+    };
+    match ZeroDynamics::new(&d.system, h, &centre, &region.params) {
+        Ok(zd) => {
+            part.verdict = match &zd.zero_dynamics {
+                None => "not decided: x -> (xi, eta) has no closed-form inverse, so the zero dynamics have no formula in eta".into(),
+                Some(q) => {
+                    let eta_e = vec![0.0; q.len()];
+                    let zsys = ControlAffine::new(
+                        "zero dynamics",
+                        zd.eta_symbols.clone(),
+                        vec![],
+                        q.clone(),
+                        vec![],
+                        vec![],
+                        d.system.params.clone(),
+                    );
+                    match zsys.map_err(CliError::from).and_then(|zs| {
+                        brunovsky_control::lyapunov::linearize_at(
+                            &zs,
+                            &eta_e,
+                            &[],
+                            1e-10,
+                            brunovsky_control::lyapunov::DEFAULT_ZERO_RTOL,
+                        )
+                        .map_err(CliError::from)
+                    }) {
+                        Ok(eq) => {
+                            part.eigenvalues = eq.eigenvalues.iter().map(|l| [l.re, l.im]).collect();
+                            match eq.stability {
+                                Stability::ExponentiallyStable => "exponentially stable at eta = 0 (the output is minimum phase there)".into(),
+                                Stability::Unstable => "unstable at eta = 0 (the output is non-minimum phase there)".into(),
+                                _ => "inconclusive at eta = 0 (an eigenvalue on the imaginary axis: the linearization does not decide)".into(),
+                            }
+                        }
+                        Err(e) => format!("not decided at eta = 0: {e}"),
+                    }
+                }
+            };
+            part.zd = Some(zd);
+        }
+        Err(e) => {
+            part.error = Some(e.to_string());
+            part.verdict = format!("not formed: {e}");
+        }
+    }
+    Some(part)
+}
+
+impl IoPart {
+    fn text(&self) -> String {
+        let mut s = format!(
+            "\n-- input-output linearization (r = {} < n = {}): partial T and zero dynamics\n",
+            self.r, self.n
+        );
+        if let Some(zd) = &self.zd {
+            for (i, e) in zd.xi.iter().enumerate() {
+                s.push_str(&format!("xi{} = T{} = {}\n", i + 1, i + 1, e));
+            }
+            s.push_str(&format!("alpha = {}\nbeta = {}\n", zd.alpha, zd.beta));
+            let eta: Vec<&str> = zd.eta_states.iter().map(|x| x.name()).collect();
+            s.push_str(&format!("eta = ({})\n", eta.join(", ")));
+            match &zd.zero_dynamics {
+                Some(q) => {
+                    for (e, q) in zd.eta_symbols.iter().zip(q) {
+                        s.push_str(&format!("zero dynamics: {e}' = {q}\n"));
+                    }
+                }
+                None => {
+                    for (e, q) in zd.eta_states.iter().zip(&zd.zero_dynamics_x) {
+                        s.push_str(&format!("zero dynamics (in x, on xi = 0): {e}' = {q}\n"));
+                    }
+                }
+            }
+        }
+        s.push_str(&format!("zero dynamics: {}\n", self.verdict));
+        s
+    }
+
+    fn fill_json(&self, v: &mut Value) {
+        if let Some(zd) = &self.zd {
+            v["T"] = exprs_json(&zd.xi);
+            v["T_partial"] = json!(true);
+            v["alpha"] = expr_json(&zd.alpha);
+            v["beta"] = expr_json(&zd.beta);
+        }
+        v["zero_dynamics"] = json!({
+            "r": self.r,
+            "xi": self.zd.as_ref().map(|z| exprs_json(&z.xi)),
+            "eta_states": self.zd.as_ref().map(|z| z.eta_states.iter().map(|s| s.name()).collect::<Vec<_>>()),
+            "eta": self.zd.as_ref().map(|z| z.eta_symbols.iter().map(|s| s.name()).collect::<Vec<_>>()),
+            "eta_dot_on_xi_0_in_x": self.zd.as_ref().map(|z| exprs_json(&z.zero_dynamics_x)),
+            "eta_dot": self.zd.as_ref().and_then(|z| z.zero_dynamics.as_ref()).map(|q| exprs_json(q)),
+            "verdict": self.verdict,
+            "eigenvalues": self.eigenvalues,
+            "error": self.error,
+        });
+    }
+}
+
+/// `analyze` of a multi-input system: the rank of the controllability matrix
+/// `[ad_f^k g_j]`, the accessibility rank (LARC) and, for the outputs, the vector
+/// relative degree (only where the decoupling matrix is nonsingular, with its
+/// singular set named).
+fn analyze_mimo(sys: &ControlAffine, base: &[Option<(f64, f64)>], o: &AnalyzeOpts<'_>) -> Result<String> {
+    if matches!(o.format, Format::Latex | Format::Csv) {
+        return Err(CliError::arg(
+            "--format",
+            format!(
+                "analyze of a multi-input system (`{}` has {} inputs) writes text, json or markdown",
+                sys.name,
+                sys.m()
+            ),
+        ));
+    }
+    let region = region_for(sys, base, o.region_box, o.samples, o.seed)?;
     let tol = brunovsky_lie::RankTolerance::default();
     let c = brunovsky_lie::controllability(sys, &region, tol)?;
+    let acc = brunovsky_lie::accessibility(sys, &region, tol)?;
     let mut outputs = sys.outputs.clone();
     if let Some(text) = o.output {
         outputs = text
@@ -302,40 +601,183 @@ fn analyze_mimo(sys: &ControlAffine, o: &AnalyzeOpts<'_>) -> Result<String> {
             tol,
         )?)
     };
-    let v = json!({
+    let n = sys.n();
+    let acc_word = if acc.larc {
+        if acc.driftless {
+            "rank n: the Lie algebra rank condition holds; the system is driftless, so it is locally controllable where the rank is n (Chow-Rashevskii)"
+        } else {
+            "rank n: the Lie algebra rank condition holds; the system is locally accessible where the rank is n"
+        }
+    } else if acc.truncated {
+        "below n with the brackets formed (the search stopped at its depth or size limit; deeper brackets may raise it)"
+    } else {
+        "below n: the Lie algebra rank condition fails; the system is not accessible"
+    };
+    let vrd_word = |v: &brunovsky_lie::VectorRelativeDegree| -> String {
+        if !v.exists {
+            format!(
+                "none: the decoupling matrix is singular everywhere (generic rank {} < {} outputs); the per-output indices {:?} are not a vector relative degree",
+                v.decoupling_rank.map_or("unknown".to_string(), |r| r.to_string()),
+                v.outputs.len(),
+                v.r
+            )
+        } else if let Some(set) = v.singular_set.as_ref().filter(|_| v.singular_count == 0) {
+            format!(
+                "{:?} where det A = {set} != 0 (det A depends on x but vanishes at none of the {} sample points)",
+                v.r, v.points
+            )
+        } else if let Some(set) = &v.singular_set {
+            format!(
+                "{:?} where det A != 0; not defined on the singular set {{det A = {set} = 0}} ({} of {} sample points singular)",
+                v.r, v.singular_count, v.points
+            )
+        } else if v.singular_count > 0 {
+            format!(
+                "{:?} where A has full rank; A loses rank at {} of {} sample points",
+                v.r, v.singular_count, v.points
+            )
+        } else {
+            format!("{:?} (A nonsingular at every sample point)", v.r)
+        }
+    };
+    let at = match o.at {
+        Some(text) => {
+            let x = args::vector_n("--at", text, n)?;
+            let b = bindings_at(sys, &x, "--at")?;
+            let mut undefined = serde_json::Map::new();
+            let m: Vec<Value> = c
+                .matrix
+                .iter()
+                .enumerate()
+                .map(|(i, row)| values_json(row, &b, &format!("M[{i}]"), &mut undefined))
+                .collect();
+            let acc_rows: Vec<Value> =
+                brunovsky_lie::distribution::Distribution::new(sys, acc.fields.clone())?
+                    .matrix()
+                    .iter()
+                    .enumerate()
+                    .map(|(i, row)| values_json(row, &b, &format!("accessibility[{i}]"), &mut undefined))
+                    .collect();
+            let mut v = json!({
+                "x": x,
+                "M": m,
+                "controllability_matrix_rank": rank_of(&m),
+                "accessibility_rank": rank_of(&acc_rows),
+            });
+            if let Some(vrd) = &vrd {
+                let a: Vec<Value> = vrd
+                    .decoupling
+                    .iter()
+                    .enumerate()
+                    .map(|(i, row)| values_json(row, &b, &format!("A[{i}]"), &mut undefined))
+                    .collect();
+                v["decoupling_rank"] = json!(rank_of(&a));
+                v["decoupling_det"] = match &vrd.det {
+                    Some(dt) => value_at(dt, &b).map_or(Value::Null, |x| json!(x)),
+                    None => Value::Null,
+                };
+                let full = rank_of(&a) == Some(vrd.outputs.len());
+                v["vector_relative_degree"] = if full { json!(vrd.r) } else { Value::Null };
+                v["decoupling_matrix"] = json!(a);
+            }
+            v["undefined"] = Value::Object(undefined);
+            Some(v)
+        }
+        None => None,
+    };
+    let mut v = json!({
         "system": sys.name,
         "inputs": sys.m(),
-        "controllability_rank": c.region.generic_rank,
-        "controllability_method": c.method.to_string(),
+        "region": region.bounds,
+        "sample_points": c.region.points,
+        "controllability_matrix_rank": c.region.generic_rank,
+        "controllability_matrix_method": c.method.to_string(),
+        "controllability_matrix_note": "rank of [ad_f^k g_j, k < n]: full rank n means the linearization along f is controllable; it is not a controllability test of the nonlinear system (see accessibility_rank)",
+        "accessibility_rank": acc.rank.generic_rank,
+        "accessibility_larc": acc.larc,
+        "accessibility_driftless": acc.driftless,
+        "accessibility_fields": acc.names,
+        "accessibility_deficient_points": acc.rank.deficient_count,
+        "accessibility_truncated": acc.truncated,
+        "accessibility_method": acc.rank.method.to_string(),
+        "accessibility_verdict": acc_word,
         "outputs": exprs_json(&outputs),
-        "vector_relative_degree": vrd.as_ref().map(|v| v.r.clone()),
+        "output_indices": vrd.as_ref().map(|v| v.r.clone()),
+        "vector_relative_degree": vrd.as_ref().and_then(|v| v.exists.then(|| v.r.clone())),
+        "vector_relative_degree_exists": vrd.as_ref().map(|v| v.exists),
+        "vector_relative_degree_verdict": vrd.as_ref().map(vrd_word),
         "decoupling_matrix": vrd.as_ref().map(|v| v.decoupling.iter().map(|r| exprs_json(r)).collect::<Vec<_>>()),
         "decoupling_det": vrd.as_ref().and_then(|v| v.det.as_ref().map(|e| e.to_text())),
-        "note": "full-state feedback linearization with one input only; for several inputs brunovsky reports the controllability rank and the vector relative degree of the outputs",
+        "decoupling_singular_set": vrd.as_ref().and_then(|v| v.singular_set.as_ref().map(|e| format!("{} = 0", e.to_text()))),
+        "decoupling_singular_points": vrd.as_ref().map(|v| v.singular_count),
+        "note": "full-state feedback linearization with one input only; for several inputs brunovsky reports the rank of the controllability matrix, the accessibility rank and the vector relative degree of the outputs",
     });
+    if let Some(at) = &at {
+        v["at"] = at.clone();
+    }
     Ok(match o.format {
         Format::Json => serde_json::to_string_pretty(&v).unwrap_or_default() + "\n",
         _ => {
             let mut s = format!("system: {} ({} inputs)\n", sys.name, sys.m());
             s.push_str(&format!(
-                "controllability rank: {} ({})\n",
+                "rank of the controllability matrix [ad_f^k g_j, k < n]: {} of {n} ({}); not a controllability test of the nonlinear system\n",
                 c.region.generic_rank, c.method
             ));
+            s.push_str(&format!(
+                "accessibility rank (Lie algebra generated by {}; {} fields: {}): {} of {n} ({}) -- {acc_word}\n",
+                if acc.driftless { "g_j, driftless" } else { "f, g_j" },
+                acc.names.len(),
+                acc.names.join(", "),
+                acc.rank.generic_rank,
+                acc.rank.method
+            ));
+            if acc.rank.deficient_count > 0 {
+                s.push_str(&format!(
+                    "  the accessibility rank drops at {} of {} sample points\n",
+                    acc.rank.deficient_count, acc.rank.points
+                ));
+            }
             if let Some(vrd) = &vrd {
-                s.push_str(&format!("vector relative degree: {:?}\n", vrd.r));
-                s.push_str("decoupling matrix:\n");
+                s.push_str(&format!("vector relative degree: {}\n", vrd_word(vrd)));
+                s.push_str("decoupling matrix A:\n");
                 for row in &vrd.decoupling {
                     s.push_str(&format!(
                         "  [{}]\n",
                         row.iter().map(|e| e.to_text()).collect::<Vec<_>>().join(", ")
                     ));
                 }
+                if let Some(dt) = &vrd.det {
+                    s.push_str(&format!("det A = {dt}\n"));
+                }
             } else {
                 s.push_str(
                     "no outputs given (use --output \"h1;h2\" or a list `output = [...]` in the file)\n",
                 );
             }
-            s
+            if let Some(at) = &at {
+                s.push_str(&format!("\n-- at x = {}\n", at["x"]));
+                s.push_str(&format!(
+                    "rank M = {}; accessibility rank = {}\n",
+                    at["controllability_matrix_rank"], at["accessibility_rank"]
+                ));
+                if vrd.is_some() {
+                    s.push_str(&format!(
+                        "A = {}; det A = {}; rank A = {}; vector relative degree here: {}\n",
+                        at["decoupling_matrix"],
+                        at["decoupling_det"],
+                        at["decoupling_rank"],
+                        at["vector_relative_degree"]
+                    ));
+                }
+                for why in at["undefined"].as_object().into_iter().flat_map(|o| o.values()) {
+                    s.push_str(&format!("undefined: {}\n", why.as_str().unwrap_or_default()));
+                }
+            }
+            if o.format == Format::Markdown {
+                format!("# Analysis of {}\n\n```text\n{s}```\n", sys.name)
+            } else {
+                s
+            }
         }
     })
 }

@@ -56,7 +56,20 @@ pub const DEFAULT_INTERVAL: (f64, f64) = (-2.0, 2.0);
 /// A box over the named states: `name=lo..hi` entries separated by commas;
 /// states not named get [`DEFAULT_INTERVAL`].
 pub fn state_box(arg: &str, text: Option<&str>, states: &[Symbol]) -> Result<Vec<(f64, f64)>> {
-    let mut bounds = vec![DEFAULT_INTERVAL; states.len()];
+    state_box_over(arg, text, states, &[])
+}
+
+/// [`state_box`] over a base box: a state not named in `text` gets its interval in
+/// `base` (a system file's `[region]`) when there is one, else [`DEFAULT_INTERVAL`].
+pub fn state_box_over(
+    arg: &str,
+    text: Option<&str>,
+    states: &[Symbol],
+    base: &[Option<(f64, f64)>],
+) -> Result<Vec<(f64, f64)>> {
+    let mut bounds: Vec<(f64, f64)> = (0..states.len())
+        .map(|i| base.get(i).copied().flatten().unwrap_or(DEFAULT_INTERVAL))
+        .collect();
     let Some(text) = text else { return Ok(bounds) };
     for entry in text.split(',').filter(|e| !e.trim().is_empty()) {
         let (name, range) = entry.split_once('=').ok_or_else(|| {
@@ -147,6 +160,19 @@ mod tests {
         let e = state_box("--box", Some("w9=0..1"), &s).unwrap_err().to_string();
         assert!(e.contains("w9") && e.contains("q1, q2"), "{e}");
         assert!(state_box("--box", Some("q1=1..0"), &s).is_err());
+        // a file's region is the base; --box entries replace it state by state
+        let b = state_box_over(
+            "--box",
+            Some("q2=0..1"),
+            &s,
+            &[Some((-4.0, 4.0)), Some((-1.0, 1.0))],
+        )
+        .unwrap();
+        assert_eq!(b, vec![(-4.0, 4.0), (0.0, 1.0)]);
+        assert_eq!(
+            state_box_over("--box", None, &s, &[None, Some((-1.0, 1.0))]).unwrap()[0],
+            DEFAULT_INTERVAL
+        );
     }
 
     #[test]

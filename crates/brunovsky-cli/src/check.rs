@@ -294,7 +294,7 @@ pub fn check_claims(
         }
         None => sys.outputs.first().cloned(),
     };
-    let region = region_for(&sys, None, 32, 1)?;
+    let region = region_for(&sys, &[], None, 32, 1)?;
     let d = Derivation::run(&sys, lambda.as_ref(), &region)?;
     let ctx = Ctx {
         sys: &sys,

@@ -26,6 +26,11 @@ pub fn load(path: &str) -> Result<ControlAffine> {
     Ok(brunovsky_plants::load_system(path)?)
 }
 
+/// Loads a system file with its `[region]` (one interval or `None` per state).
+pub fn load_file(path: &str) -> Result<brunovsky_plants::SystemFile> {
+    Ok(brunovsky_plants::load_system_file(path)?)
+}
+
 /// Parses an expression given on the command line and checks that it uses
 /// only the system's states and parameters.
 pub fn parse_expr_for(sys: &ControlAffine, arg: &str, text: &str) -> Result<Expr> {

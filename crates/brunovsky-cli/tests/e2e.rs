@@ -91,7 +91,111 @@ fn analyze_gives_the_verdicts_of_each_shipped_system() {
     assert_eq!(v["singular_set_excluded"], true);
     // MIMO: the two-link arm with torque inputs
     let v = json(&["analyze", "systems/two_link_arm.toml", "--format", "json"]);
-    assert_eq!(v["controllability_rank"], 4);
+    assert_eq!(v["controllability_matrix_rank"], 4);
+    assert_eq!(v["accessibility_rank"], 4);
+    assert_eq!(v["vector_relative_degree"], serde_json::json!([2, 2]));
+}
+
+fn text(args: &[&str]) -> String {
+    let out = run(args);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).expect("UTF-8 output")
+}
+
+const KINEMATIC_UNICYCLE: &str = "crates/brunovsky-cli/tests/data/kinematic_unicycle.toml";
+const DYNAMIC_UNICYCLE: &str = "crates/brunovsky-cli/tests/data/dynamic_unicycle.toml";
+const SINGULAR_AT: &str = "crates/brunovsky-cli/tests/data/singular_at.toml";
+
+#[test]
+fn kinematic_unicycle_has_no_vector_relative_degree_and_full_accessibility_rank() {
+    // issue 14 item 2: det A = 0 everywhere, so no vector relative degree; the
+    // controllability-matrix rank 2 is not controllability: [g1, g2] gives rank 3 (Chow)
+    let v = json(&["analyze", KINEMATIC_UNICYCLE, "--format", "json"]);
+    assert_eq!(v["vector_relative_degree"], serde_json::Value::Null, "{v}");
+    assert_eq!(v["vector_relative_degree_exists"], false);
+    assert_eq!(v["output_indices"], serde_json::json!([1, 1]));
+    assert_eq!(v["decoupling_det"], "0");
+    assert_eq!(v["controllability_matrix_rank"], 2);
+    assert_eq!(v["accessibility_rank"], 3);
+    assert_eq!(v["accessibility_larc"], true);
+    assert_eq!(v["accessibility_driftless"], true);
+    assert!(v.get("controllability_rank").is_none());
+    let t = text(&["analyze", KINEMATIC_UNICYCLE]);
+    assert!(t.contains("vector relative degree: none"), "{t}");
+    assert!(!t.contains("vector relative degree: [1, 1]"), "{t}");
+    assert!(
+        t.contains("accessibility rank") && t.contains("locally controllable"),
+        "{t}"
+    );
+}
+
+#[test]
+fn dynamic_unicycle_names_the_singular_set_of_the_decoupling_matrix() {
+    let v = json(&["analyze", DYNAMIC_UNICYCLE, "--format", "json"]);
+    assert_eq!(v["vector_relative_degree"], serde_json::json!([2, 2]));
+    assert_eq!(v["decoupling_singular_set"], "-v = 0", "{v}");
+    assert!(v["decoupling_singular_points"].as_u64().unwrap() > 0);
+    assert!(
+        v["vector_relative_degree_verdict"]
+            .as_str()
+            .unwrap()
+            .contains("not defined on the singular set")
+    );
+    // at a point with v = 0 there is no vector relative degree; away from it there is
+    let v = json(&[
+        "analyze",
+        DYNAMIC_UNICYCLE,
+        "--format",
+        "json",
+        "--at",
+        "1,2,0.5,0",
+    ]);
+    assert_eq!(v["at"]["vector_relative_degree"], serde_json::Value::Null);
+    assert_eq!(v["at"]["decoupling_rank"], 1);
+    let v = json(&[
+        "analyze",
+        DYNAMIC_UNICYCLE,
+        "--format",
+        "json",
+        "--at",
+        "1,2,0.5,3",
+    ]);
+    assert_eq!(v["at"]["vector_relative_degree"], serde_json::json!([2, 2]));
+    assert_eq!(v["at"]["decoupling_det"], -3.0);
+}
+
+#[test]
+fn analyze_at_a_point_of_the_singular_set_reports_what_is_defined() {
+    // issue 14 item 3: L_g L_f h = x1 = 0 at (0, 1): M, its rank and T are given,
+    // alpha and beta are null with the reason, and the run succeeds
+    let v = json(&["analyze", SINGULAR_AT, "--format", "json", "--at", "0,1"]);
+    let at = &v["at"];
+    assert_eq!(at["M"], serde_json::json!([[0.0, -0.0], [0.0, 1.0]]), "{at}");
+    assert_eq!(at["rank_M"], 1);
+    assert_eq!(at["T"], serde_json::json!([0.0, 1.0]));
+    assert_eq!(at["alpha"], serde_json::Value::Null);
+    assert_eq!(at["beta"], serde_json::Value::Null);
+    assert!(
+        at["undefined"]["beta"].as_str().unwrap().contains("x1 is 0"),
+        "{at}"
+    );
+    assert!(at["undefined"]["alpha"].as_str().unwrap().contains("alpha"));
+    assert_eq!(at["near_singular_set"], true);
+    // away from it everything is defined: alpha = -1/x1, beta = 1/x1
+    let v = json(&["analyze", SINGULAR_AT, "--format", "json", "--at", "2,1"]);
+    assert_eq!(v["at"]["alpha"], -0.5);
+    assert_eq!(v["at"]["beta"], 0.5);
+    assert_eq!(v["at"]["rank_M"], 2);
+    let t = text(&["analyze", SINGULAR_AT, "--at", "0,1"]);
+    assert!(
+        t.contains("undefined: beta") && t.contains("rank M = 1 of 2"),
+        "{t}"
+    );
 }
 
 #[test]

@@ -197,6 +197,23 @@ pub struct VectorRelativeDegree {
     pub det: Option<Expr>,
     /// The zero test of $\det A$ (when square).
     pub det_zero: Option<ZeroCheck>,
+    /// $\det A$ with the system's bound parameter values substituted (when square).
+    pub det_bound: Option<Expr>,
+    /// The generic rank of $A$ (largest minor not identically zero, with the bound
+    /// parameter values; `None` when the minors exceeded the size budget, then the
+    /// largest sampled rank is used for `exists`).
+    pub decoupling_rank: Option<usize>,
+    /// `true` when $A(x)$ has full row rank $p$ (for $p = m$: $\det A \not\equiv 0$)
+    /// somewhere, so the vector relative degree $(r_1, \dots, r_p)$ exists on the open
+    /// set $\{\mathrm{rank}\, A(x) = p\}$. `false`: $A$ is singular everywhere and
+    /// there is **no** vector relative degree; `r` then only lists the per-output
+    /// indices (the first order at which some input appears in each output).
+    pub exists: bool,
+    /// When the vector relative degree exists but $\det A$ depends on the states: the
+    /// formula of $\det A$ (bound values substituted) whose zero set
+    /// $\{x : \det A(x) = 0\}$ is where it is not defined (`None` for $p \ne m$, a
+    /// state-free determinant, or when it does not exist).
+    pub singular_set: Option<Expr>,
     /// How the indices were decided.
     pub method: Method,
     /// Sampled points where $A(x)$ loses rank (at most [`MAX_LISTED_POINTS`]).
@@ -258,12 +275,30 @@ pub fn vector_relative_degree(
         drift.push(chain.lf(ri).clone());
         decoupling.push(row);
     }
-    let (det, det_zero) = if outputs.len() == sys.m() {
+    let (det, det_zero, det_bound) = if outputs.len() == sys.m() {
         let d = determinant(&decoupling);
         let (z, _) = zero_check_bound(&d, &values);
-        (Some(d), Some(z))
+        let db = if values.is_empty() {
+            d.clone()
+        } else {
+            d.subs(&values)
+        };
+        (Some(d), Some(z), Some(db))
     } else {
-        (None, None)
+        (None, None, None)
+    };
+    let p = outputs.len();
+    let symbolic = crate::distribution::symbolic_rank_with(&decoupling, &values);
+    method = method.and(symbolic.method);
+    // square: the exact zero test of det A decides; otherwise the generic rank of A
+    let exists_symbolic = match (&det_zero, symbolic.rank) {
+        (Some(z), _) => Some(!z.zero),
+        (None, Some(rk)) => Some(rk == p && p <= sys.m()),
+        (None, None) => None,
+    };
+    let singular_set = match (&det_bound, exists_symbolic) {
+        (Some(db), Some(true)) if sys.states.iter().any(|s| db.depends_on(s)) => Some(db.clone()),
+        _ => None,
     };
     let mut out = VectorRelativeDegree {
         outputs: outputs.to_vec(),
@@ -273,6 +308,10 @@ pub fn vector_relative_degree(
         drift,
         det,
         det_zero,
+        det_bound,
+        decoupling_rank: symbolic.rank,
+        exists: exists_symbolic.unwrap_or(false),
+        singular_set,
         method,
         singular_points: vec![],
         singular_count: 0,
@@ -283,7 +322,6 @@ pub fn vector_relative_degree(
         let sample = region.sample(sys)?;
         let flat: Vec<Expr> = out.decoupling.concat();
         let mut nf = NumFn::new(&flat, &sys.states, &sample.params)?;
-        let p = outputs.len();
         let m = sys.m();
         let full = p.min(m);
         let mut singular = vec![];
@@ -307,6 +345,10 @@ pub fn vector_relative_degree(
             }
         }
         out.singular_count = singular.len();
+        if exists_symbolic.is_none() {
+            // the minors were too large to test: A has full row rank somewhere on the sample
+            out.exists = p <= m && singular.len() < sample.points.len();
+        }
         singular.truncate(MAX_LISTED_POINTS);
         out.singular_points = singular;
         out.points = sample.points.len();

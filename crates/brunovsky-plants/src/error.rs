@@ -184,6 +184,22 @@ pub enum SystemFileProblem {
         /// The value as written.
         value: String,
     },
+    /// A `[region]` key is not a state.
+    RegionUnknownState {
+        /// The key as written.
+        name: String,
+        /// The states.
+        states: Vec<String>,
+    },
+    /// A `[region]` interval is not `"lo..hi"` with finite constant bounds `lo <= hi`.
+    InvalidRegion {
+        /// The state.
+        state: String,
+        /// The value as written.
+        value: String,
+        /// What is wrong with it.
+        reason: String,
+    },
     /// `g` mixes strings and lists, or is a flat list for several inputs.
     GShape {
         /// Number of inputs declared.
@@ -245,6 +261,16 @@ impl fmt::Display for SystemFileProblem {
                 f,
                 "parameter `{name}` = {value}: expected a finite number, or the string \"symbolic\" \
                  to keep it a symbol"
+            ),
+            Self::RegionUnknownState { name, states } => write!(
+                f,
+                "[region] key `{name}` is not a state: expected one of {}",
+                states.join(", ")
+            ),
+            Self::InvalidRegion { state, value, reason } => write!(
+                f,
+                "[region] {state} = {value}: {reason}; expected a string \"lo..hi\" of numbers or pi \
+                 expressions with lo <= hi, e.g. \"-pi..pi\""
             ),
             Self::GShape { inputs, found } => write!(
                 f,

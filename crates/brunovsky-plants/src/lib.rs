@@ -53,7 +53,7 @@ pub use flexible_joint::{FlexibleJoint, FlexibleJointParams};
 pub use pendulum::{Pendulum, PendulumParams};
 pub use quadratic::{Quadratic, QuadraticParams};
 pub use scalar::{ControlAffinePlant, PlantScalar};
-pub use system_file::{load_system, parse_system};
+pub use system_file::{SystemFile, load_system, load_system_file, parse_system, parse_system_file};
 pub use two_link::{Elbow, TwoLinkArm, TwoLinkParams};
 
 /// The crate README's examples, compiled and run as doc tests.

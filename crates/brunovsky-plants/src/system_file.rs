@@ -56,6 +56,8 @@ struct FileDoc {
     #[serde(default)]
     params: Option<BTreeMap<Spanned<String>, Spanned<ParamValue>>>,
     dynamics: Spanned<Dynamics>,
+    #[serde(default)]
+    region: Option<BTreeMap<Spanned<String>, Spanned<toml::Value>>>,
 }
 
 #[derive(Deserialize)]
@@ -155,6 +157,29 @@ impl<'de> Deserialize<'de> for ParamValue {
     }
 }
 
+/// A system file: the system and its region of interest.
+#[derive(Debug, Clone)]
+pub struct SystemFile {
+    /// The control-affine system.
+    pub system: ControlAffine,
+    /// The `[region]` table: per state (in `states` order) its interval
+    /// $[\mathrm{lo}, \mathrm{hi}]$ when the file gives one, else `None`.
+    pub region: Vec<Option<(f64, f64)>>,
+}
+
+/// Reads and parses a system file with its `[region]` (see [`parse_system_file`]).
+///
+/// # Errors
+/// As [`load_system`].
+pub fn load_system_file(path: impl AsRef<Path>) -> Result<SystemFile, PlantError> {
+    let path = path.as_ref();
+    let src = std::fs::read_to_string(path).map_err(|e| PlantError::Io {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })?;
+    parse_system_file(&src, &path.display().to_string())
+}
+
 /// Reads and parses a system file.
 ///
 /// # Errors
@@ -182,6 +207,18 @@ pub fn load_system(path: impl AsRef<Path>) -> Result<ControlAffine, PlantError> 
 /// [`PlantError::SystemFile`] with the file position and a
 /// [`SystemFileProblem`] saying what is wrong and what was expected.
 pub fn parse_system(src: &str, origin: &str) -> Result<ControlAffine, PlantError> {
+    parse_system_file(src, origin).map(|f| f.system)
+}
+
+/// Parses the text of a system file with its optional `[region]` table, whose keys are
+/// states and values strings `"lo..hi"` (numbers or constant expressions with `pi`,
+/// `lo <= hi`, both finite), e.g. `theta = "-4..4"`, `q2 = "-pi..pi"`.
+///
+/// # Errors
+/// As [`parse_system`]; a `[region]` key that is not a state is
+/// [`SystemFileProblem::RegionUnknownState`], a malformed interval
+/// [`SystemFileProblem::InvalidRegion`] (naming the state), at its position.
+pub fn parse_system_file(src: &str, origin: &str) -> Result<SystemFile, PlantError> {
     let cx = Cx { src, origin };
     let doc: FileDoc = toml::from_str(src).map_err(|e| {
         let at = e.span().map_or(0, |s| s.start);
@@ -335,11 +372,65 @@ pub fn parse_system(src: &str, origin: &str) -> Result<ControlAffine, PlantError
         },
     };
 
+    // ---- region ----
+    let mut region = vec![None; n];
+    for (key, value) in doc.region.into_iter().flatten() {
+        let name = key.get_ref();
+        let Some(i) = state_names.iter().position(|s| s == name) else {
+            return Err(cx.err(
+                key.span().start,
+                SystemFileProblem::RegionUnknownState {
+                    name: name.clone(),
+                    states: state_names.clone(),
+                },
+            ));
+        };
+        let bad = |reason: String| {
+            cx.err(
+                value.span().start,
+                SystemFileProblem::InvalidRegion {
+                    state: name.clone(),
+                    value: value.get_ref().to_string(),
+                    reason,
+                },
+            )
+        };
+        let toml::Value::String(text) = value.get_ref() else {
+            return Err(bad("not a string".into()));
+        };
+        let (lo, hi) = text
+            .split_once("..")
+            .ok_or_else(|| bad("no `..` between the bounds".into()))?;
+        let bound = |b: &str| -> Result<f64, PlantError> {
+            let e = brunovsky_sym::parse(b.trim())
+                .map_err(|e| bad(format!("`{}` is not a number ({e})", b.trim())))?;
+            if let Some(s) = e.free_symbols().into_iter().next() {
+                return Err(bad(format!(
+                    "`{}` uses the name `{s}`; only numbers and pi are allowed",
+                    b.trim()
+                )));
+            }
+            let v = e
+                .eval(&std::collections::HashMap::new())
+                .map_err(|e| bad(format!("`{}` cannot be evaluated ({e})", b.trim())))?;
+            if !v.is_finite() {
+                return Err(bad(format!("`{}` = {v} is not finite", b.trim())));
+            }
+            Ok(v)
+        };
+        let (lo, hi) = (bound(lo)?, bound(hi)?);
+        if lo > hi {
+            return Err(bad(format!("lower bound {lo} exceeds upper bound {hi}")));
+        }
+        region[i] = Some((lo, hi));
+    }
+
     let states = state_names.iter().map(|s| Symbol::new(s)).collect();
     let inputs = input_names.iter().map(|s| Symbol::new(s)).collect();
-    Ok(ControlAffine::new(
-        doc.name, states, inputs, f, g, outputs, params,
-    )?)
+    Ok(SystemFile {
+        system: ControlAffine::new(doc.name, states, inputs, f, g, outputs, params)?,
+        region,
+    })
 }
 
 /// The names an expression may see.
