@@ -53,13 +53,8 @@ pub fn vector_n(arg: &str, text: &str, n: usize) -> Result<Vec<f64>> {
 /// Default interval of a state that `--box` does not mention.
 pub const DEFAULT_INTERVAL: (f64, f64) = (-2.0, 2.0);
 
-/// A box over the named states: `name=lo..hi` entries separated by commas;
-/// states not named get [`DEFAULT_INTERVAL`].
-pub fn state_box(arg: &str, text: Option<&str>, states: &[Symbol]) -> Result<Vec<(f64, f64)>> {
-    state_box_over(arg, text, states, &[])
-}
-
-/// [`state_box`] over a base box: a state not named in `text` gets its interval in
+/// A box over the named states: `name=lo..hi` entries separated by commas, over a
+/// base box: a state not named in `text` gets its interval in
 /// `base` (a system file's `[region]`) when there is one, else [`DEFAULT_INTERVAL`].
 pub fn state_box_over(
     arg: &str,
@@ -154,12 +149,14 @@ mod tests {
     #[test]
     fn boxes_name_states() {
         let s = vec![Symbol::new("q1"), Symbol::new("q2")];
-        let b = state_box("--box", Some("q2=-pi..pi"), &s).unwrap();
+        let b = state_box_over("--box", Some("q2=-pi..pi"), &s, &[]).unwrap();
         assert_eq!(b[0], DEFAULT_INTERVAL);
         assert!((b[1].1 - std::f64::consts::PI).abs() < 1e-15);
-        let e = state_box("--box", Some("w9=0..1"), &s).unwrap_err().to_string();
+        let e = state_box_over("--box", Some("w9=0..1"), &s, &[])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("w9") && e.contains("q1, q2"), "{e}");
-        assert!(state_box("--box", Some("q1=1..0"), &s).is_err());
+        assert!(state_box_over("--box", Some("q1=1..0"), &s, &[]).is_err());
         // a file's region is the base; --box entries replace it state by state
         let b = state_box_over(
             "--box",

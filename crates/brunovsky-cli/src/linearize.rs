@@ -6,7 +6,7 @@ use serde_json::json;
 
 use crate::args;
 use crate::error::{CliError, Result};
-use crate::util::{Format, load};
+use crate::util::{Format, load_file};
 
 fn verdict(s: &Stability) -> &'static str {
     match s {
@@ -18,9 +18,10 @@ fn verdict(s: &Stability) -> &'static str {
 
 /// Runs `linearize` on a system file.
 pub fn run(system: &str, region_box: Option<&str>, input: Option<&str>, format: Format) -> Result<String> {
-    let sys = load(system)?;
+    let file = load_file(system)?;
+    let sys = file.system;
     crate::util::require_numbers(&sys, "finding equilibria")?;
-    let bounds = args::state_box("--box", region_box, &sys.states)?;
+    let bounds = args::state_box_over("--box", region_box, &sys.states, &file.region)?;
     let u = match input {
         Some(text) => args::vector_n("--input", text, sys.m())?,
         None => vec![0.0; sys.m()],

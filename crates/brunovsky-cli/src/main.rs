@@ -68,19 +68,19 @@ enum Command {
         /// The system file (TOML).
         system: String,
         /// A candidate linearizing output (else the file's `output`, else the first found).
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true)]
         output: Option<String>,
-        /// The region: `state=lo..hi` entries, comma-separated; other states span -2..2.
-        #[arg(long = "box")]
+        /// The region: `state=lo..hi` entries, comma-separated; other states take the file's `[region]`, else -2..2.
+        #[arg(long = "box", allow_hyphen_values = true)]
         region_box: Option<String>,
         /// Seeded random sample points of the region (besides its grid).
-        #[arg(long, default_value_t = 64)]
+        #[arg(long, default_value_t = 64, allow_hyphen_values = true)]
         samples: usize,
         /// Seed of the random points.
-        #[arg(long, default_value_t = 1)]
+        #[arg(long, default_value_t = 1, allow_hyphen_values = true)]
         seed: u64,
         /// Also evaluate M, T, alpha, beta at this state (comma-separated; pi expressions allowed).
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true)]
         at: Option<String>,
         /// Output format.
         #[arg(long, value_enum, default_value_t = Format::Text)]
@@ -104,16 +104,16 @@ enum Command {
     },
     /// Equilibria in a box, Jacobians, eigenvalues and Lyapunov verdicts.
     #[command(
-        after_help = "Example:\n  brunovsky linearize systems/pendulum.toml --box \"x1=-4..4,x2=-2..2\" --format json"
+        after_help = "Example:\n  brunovsky linearize systems/pendulum.toml --box \"theta=-4..4,omega=-2..2\" --input -0.5 --format json"
     )]
     Linearize {
         /// The system file.
         system: String,
-        /// The box searched: `state=lo..hi` entries; other states span -2..2.
-        #[arg(long = "box")]
+        /// The box searched: `state=lo..hi` entries; other states take the file's `[region]`, else -2..2.
+        #[arg(long = "box", allow_hyphen_values = true)]
         region_box: Option<String>,
         /// A constant input (one value per input; default 0).
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true)]
         input: Option<String>,
         /// Output format (text or json).
         #[arg(long, value_enum, default_value_t = Format::Text)]
@@ -139,7 +139,7 @@ enum Command {
         #[arg(long = "dt-out", allow_hyphen_values = true)]
         dt_out: Option<f64>,
         /// The linearizing output.
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true)]
         output: Option<String>,
         #[command(flatten)]
         solver: SolverArgs,
@@ -169,7 +169,7 @@ enum Command {
         #[arg(long = "sigma-min", default_value_t = 0.05, allow_hyphen_values = true)]
         sigma_min: f64,
         /// Output times, MATLAB colon `start:step:stop` or a list.
-        #[arg(long, default_value = "0:0.1:20")]
+        #[arg(long, default_value = "0:0.1:20", allow_hyphen_values = true)]
         tspan: String,
         /// Link length l1 (m).
         #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
@@ -217,7 +217,7 @@ enum SweepCommand {
         #[arg(long = "sigma-min", default_value_t = 0.05, allow_hyphen_values = true)]
         sigma_min: f64,
         /// Output times.
-        #[arg(long, default_value = "0:0.1:20")]
+        #[arg(long, default_value = "0:0.1:20", allow_hyphen_values = true)]
         tspan: String,
         /// A run converges when |r_d - r| at the end is below this (m).
         #[arg(long, default_value_t = 1e-3, allow_hyphen_values = true)]
@@ -250,7 +250,7 @@ enum SweepCommand {
         #[arg(long, default_value_t = 0.02, allow_hyphen_values = true)]
         band: f64,
         /// The linearizing output.
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true)]
         output: Option<String>,
         #[command(flatten)]
         common: SweepArgs,
@@ -262,10 +262,10 @@ enum SweepCommand {
 #[derive(clap::Args)]
 struct SweepArgs {
     /// Worker threads (0 = one per core).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, allow_hyphen_values = true)]
     threads: usize,
     /// Run only shard `k/n` (0-based, strided) of the grid.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     shard: Option<String>,
     /// No progress bar.
     #[arg(long)]

@@ -37,6 +37,27 @@ pub struct SolverOpts {
 }
 
 impl SolverOpts {
+    /// What an output records of the integrator: its name and the tolerances or the
+    /// step it ran with (ode45: MATLAB's RelTol 1e-3, AbsTol 1e-6).
+    pub fn to_json(&self) -> serde_json::Value {
+        match self.solver {
+            Solver::Ode45 => serde_json::json!({"solver": "ode45", "rtol": 1e-3, "atol": 1e-6}),
+            Solver::Dp45 => serde_json::json!({"solver": "dp45", "rtol": self.rtol, "atol": self.atol}),
+            Solver::Dop853 => serde_json::json!({"solver": "dop853", "rtol": self.rtol, "atol": self.atol}),
+            Solver::Rk4 => serde_json::json!({"solver": "rk4", "dt": self.dt}),
+        }
+    }
+
+    /// [`SolverOpts::to_json`] as one line of text (`dop853, rtol 1e-9, atol 1e-12`).
+    pub fn to_text(&self) -> String {
+        match self.solver {
+            Solver::Ode45 => "ode45, rtol 1e-3, atol 1e-6".into(),
+            Solver::Dp45 => format!("dp45, rtol {:e}, atol {:e}", self.rtol, self.atol),
+            Solver::Dop853 => format!("dop853, rtol {:e}, atol {:e}", self.rtol, self.atol),
+            Solver::Rk4 => format!("rk4, fixed step {:e}", self.dt),
+        }
+    }
+
     /// Checks the tolerances and the step.
     pub fn validate(&self) -> Result<()> {
         for (name, v) in [("--rtol", self.rtol), ("--atol", self.atol), ("--dt", self.dt)] {
@@ -167,6 +188,7 @@ pub fn render(o: &RmrcOpts<'_>, run: &RmrcRun) -> Result<String> {
                 "peak_rate": run.peak_rate(),
                 "stats": { "steps": run.stats.steps, "rejected": run.stats.rejected, "rhs_evals": run.stats.rhs_evals },
                 "outputs": run.t.len(),
+                "integrator": o.solver.to_json(),
             });
             serde_json::to_string_pretty(&v).unwrap_or_default() + "\n"
         }
@@ -181,7 +203,7 @@ pub fn render(o: &RmrcOpts<'_>, run: &RmrcRun) -> Result<String> {
             s
         }
         Format::Text | Format::Markdown | Format::Latex => format!(
-            "method {} (lambda = {})\nq_d = ({:.6}, {:.6}) [{:?} branch]\nsum |q1| = {:.6}, sum |q2| = {:.6} over {} output times\nfinal q = ({:.6}, {:.6}), final |r_d - r| = {:.3e}\nsmallest sigma(J) = {:.4e}; steps {}, rejected {}, f-evals {}\n",
+            "method {} (lambda = {})\nq_d = ({:.6}, {:.6}) [{:?} branch]\nsum |q1| = {:.6}, sum |q2| = {:.6} over {} output times\nfinal q = ({:.6}, {:.6}), final |r_d - r| = {:.3e}\nsmallest sigma(J) = {:.4e}; steps {}, rejected {}, f-evals {}\nintegrator: {}\n",
             run.method.label(),
             run.lambda,
             run.q_d[0],
@@ -196,7 +218,8 @@ pub fn render(o: &RmrcOpts<'_>, run: &RmrcRun) -> Result<String> {
             run.min_sigma(),
             run.stats.steps,
             run.stats.rejected,
-            run.stats.rhs_evals
+            run.stats.rhs_evals,
+            o.solver.to_text()
         ),
     })
 }

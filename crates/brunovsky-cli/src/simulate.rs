@@ -2,6 +2,7 @@
 //! beside its linear model, with the check `max |T(x(t)) - z(t)|`.
 
 use brunovsky_control::feedback::{FeedbackLinearizingController, compare_with_linear_model};
+use brunovsky_control::poles::Complex64;
 use brunovsky_lie::ControlAffine;
 use brunovsky_sym::Expr;
 use nalgebra::SVector;
@@ -27,7 +28,7 @@ pub struct SimulateOpts<'a> {
     pub output: Option<&'a str>,
     /// Initial state.
     pub x0: &'a str,
-    /// Desired poles of the linear loop (real).
+    /// Desired poles of the linear loop (real or complex-conjugate pairs).
     pub poles: &'a str,
     /// End time.
     pub t_end: f64,
@@ -48,17 +49,100 @@ pub fn choose_output(sys: &ControlAffine, given: Option<&str>) -> Result<Expr> {
         return Ok(h.clone());
     }
     let search = brunovsky_lie::search_linearizing_outputs(sys, 1)?;
-    search.found.first().map(|c| c.lambda.clone()).ok_or_else(|| {
-        CliError::Analysis(format!(
-            "`{}`: no linearizing output was found among the states and their simple combinations; give one with --output",
-            sys.name
-        ))
+    if let Some(c) = search.found.first() {
+        return Ok(c.lambda.clone());
+    }
+    // say why: a system that is not input-state linearizable has no such output at all
+    let bounds = vec![args::DEFAULT_INTERVAL; sys.n()];
+    let region = brunovsky_lie::Region::new(bounds)?;
+    let lin = brunovsky_lie::check_linearizability(sys, &region, brunovsky_lie::RankTolerance::default())?;
+    Err(CliError::Analysis(
+        if lin.verdict == brunovsky_lie::Verdict::NotLinearizable {
+            format!(
+                "`{}` is not input-state linearizable ({}), so no output with relative degree n exists and the feedback-linearized loop cannot be built; `brunovsky analyze` shows the conditions",
+                sys.name,
+                lin.reasons.join("; ")
+            )
+        } else {
+            format!(
+                "`{}` is input-state linearizable, but none of the {} candidate outputs tried (the states and their simple combinations) has relative degree n; give one with --output \"h(x)\"",
+                sys.name, search.tried
+            )
+        },
+    ))
+}
+
+/// Poles `re`, `re+imi`, `re-imi` or `imi` (`j` also accepted; real and imaginary parts
+/// may be pi expressions), comma-separated.
+pub fn poles(arg: &str, text: &str) -> Result<Vec<Complex64>> {
+    if text.trim().is_empty() {
+        return Err(CliError::arg(
+            arg,
+            "empty list; expected poles like `-1,-2` or `-1+2i,-1-2i`",
+        ));
+    }
+    text.split(',').map(|p| pole(arg, p.trim())).collect()
+}
+
+fn pole(arg: &str, p: &str) -> Result<Complex64> {
+    let Some(body) = p.strip_suffix(['i', 'j']) else {
+        return Ok(Complex64::new(args::number(arg, p)?, 0.0));
+    };
+    // the sign that separates the real and imaginary parts: the last + or - that is
+    // neither the first character nor an exponent's sign (1e-3)
+    let bytes = body.as_bytes();
+    let split = (1..bytes.len()).rev().find(|&k| {
+        (bytes[k] == b'+' || bytes[k] == b'-') && !matches!(bytes[k - 1], b'e' | b'E' | b'*' | b'/' | b'^')
+    });
+    let (re, im) = match split {
+        Some(k) => (args::number(arg, &body[..k])?, &body[k..]),
+        None => (0.0, body),
+    };
+    let im = match im.trim() {
+        "" | "+" => 1.0,
+        "-" => -1.0,
+        t => args::number(arg, t.strip_prefix('+').unwrap_or(t)).map_err(|_| {
+            CliError::arg(
+                arg,
+                format!("`{p}` is not a pole; expected `re`, `re+imi` or `re-imi`, e.g. `-1+2i`"),
+            )
+        })?,
+    };
+    Ok(Complex64::new(re, im))
+}
+
+/// The text of a pole: `-1`, `-1+2i`.
+fn pole_text(p: &Complex64) -> String {
+    if p.im == 0.0 {
+        format!("{}", p.re)
+    } else {
+        format!("{}{:+}i", p.re, p.im)
+    }
+}
+
+/// A warning (on stderr) for poles in the closed right half plane: the linear loop
+/// they place is not asymptotically stable.
+fn unstable_poles_warning(poles: &[Complex64]) -> Option<String> {
+    let bad: Vec<String> = poles.iter().filter(|p| p.re >= 0.0).map(pole_text).collect();
+    (!bad.is_empty()).then(|| {
+        format!(
+            "pole(s) {} have real part >= 0: the linear loop z' = (A_c + B_c k) z they place is not asymptotically stable",
+            bad.join(", ")
+        )
     })
+}
+
+/// Why `simulate` stopped early: the trajectory reached the singular set.
+struct Stop {
+    t: f64,
+    x: Vec<f64>,
+    lead: Option<f64>,
+    cause: String,
 }
 
 fn run_n<const N: usize>(o: &SimulateOpts<'_>, sys: &ControlAffine, h: &Expr) -> Result<String> {
     let x0 = args::vector_n("--x0", o.x0, N)?;
-    let poles = args::vector("--poles", o.poles)?;
+    let poles = poles("--poles", o.poles)?;
     if poles.len() != N {
         return Err(CliError::arg(
             "--poles",
@@ -90,11 +174,87 @@ fn run_n<const N: usize>(o: &SimulateOpts<'_>, sys: &ControlAffine, h: &Expr) ->
     }
     let steps = steps as usize;
     let times: Vec<f64> = (0..=steps).map(|i| o.t_end * i as f64 / steps as f64).collect();
-    let ctrl = FeedbackLinearizingController::<N>::with_poles(sys, h, &poles)?;
+    let lin = brunovsky_lie::FeedbackLinearization::new(sys, h)?;
+    let k = brunovsky_control::poles::chain_gains(&poles)?;
+    let ctrl =
+        FeedbackLinearizingController::<N>::new(&lin, SVector::<f64, N>::from_column_slice(k.as_slice()))?;
+    if let Some(w) = unstable_poles_warning(&poles) {
+        eprintln!("brunovsky: warning: {w}");
+    }
     let x0 = SVector::<f64, N>::from_column_slice(&x0);
-    let cmp = with_solver!(o.solver, |s| compare_with_linear_model(
+    let first = with_solver!(o.solver, |s| compare_with_linear_model(
         sys, &ctrl, None, &x0, &times, &s
-    )?);
+    ));
+    // A run that reaches the singular set of beta (L_g L_f^(n-1) h = 0) cannot go on: the
+    // control grows without bound and the step size collapses. Keep the trajectory up to
+    // the failure and say where it stopped and why.
+    let (cmp, stop) = match first {
+        Ok(c) => (c, None),
+        Err(e) => {
+            use brunovsky_control::ControlError as C;
+            use brunovsky_ode::OdeError as O;
+            let t_fail = match &e {
+                C::Ode(O::StepSizeTooSmall { t, .. } | O::NonFinite { t } | O::MaxSteps { t, .. }) => *t,
+                C::NonFiniteSimulation { t, .. } => *t,
+                _ => return Err(e.into()),
+            };
+            let mut kept: Vec<f64> = times.iter().copied().filter(|&s| s < t_fail).collect();
+            if kept.last().is_some_and(|&l| l < t_fail) && t_fail > times[0] {
+                kept.push(t_fail);
+            }
+            let rerun = if kept.len() >= 2 {
+                with_solver!(o.solver, |s| compare_with_linear_model(
+                    sys, &ctrl, None, &x0, &kept, &s
+                ))
+                .ok()
+            } else {
+                None
+            };
+            let x_stop: Vec<f64> = match &rerun {
+                Some(c) => {
+                    c.x.last()
+                        .map(|x| x.iter().copied().collect())
+                        .unwrap_or_default()
+                }
+                None => x0.iter().copied().collect(),
+            };
+            let b = crate::analyze::bindings_at(sys, &x_stop, "--x0")?;
+            let lead = lin.lg_lf.eval(&b).ok().filter(|v| v.is_finite());
+            let lead0 = crate::analyze::bindings_at(sys, x0.as_slice(), "--x0")
+                .ok()
+                .and_then(|b0| lin.lg_lf.eval(&b0).ok());
+            let near = match (lead, lead0) {
+                (Some(l), Some(l0)) => l.abs() <= 1e-3 * l0.abs().max(f64::MIN_POSITIVE),
+                (None, _) => true,
+                _ => false,
+            };
+            let cause = if near {
+                format!(
+                    "the trajectory reached the singular set of beta = 1/(L_g L_f^(n-1) h), L_g L_f^(n-1) h = {} = {} at x = {:?}, t = {t_fail}: the control grows without bound there ({e})",
+                    lin.lg_lf,
+                    lead.map_or("not finite".to_string(), |l| format!("{l:e}")),
+                    x_stop
+                )
+            } else {
+                format!("the integration failed at t = {t_fail}, x = {x_stop:?}: {e}")
+            };
+            match rerun {
+                Some(c) => (
+                    c,
+                    Some(Stop {
+                        t: t_fail,
+                        x: x_stop,
+                        lead,
+                        cause,
+                    }),
+                ),
+                None => return Err(CliError::Analysis(format!("`{}`: {cause}", sys.name))),
+            }
+        }
+    };
+    if let Some(st) = &stop {
+        eprintln!("brunovsky: warning: stopped early: {}", st.cause);
+    }
     let names: Vec<&str> = sys.states.iter().map(|s| s.name()).collect();
     Ok(match o.format {
         Format::Csv => {
@@ -133,7 +293,7 @@ fn run_n<const N: usize>(o: &SimulateOpts<'_>, sys: &ControlAffine, h: &Expr) ->
             // too coarse, a start on the singular set), say so instead of passing the run off.
             let z_scale = cmp.z_model.iter().fold(1.0f64, |m, z| m.max(z.amax()));
             let follows = cmp.max_deviation <= FOLLOW_RTOL * z_scale;
-            let warning = (!follows).then(|| {
+            let warning = (!follows && stop.is_none()).then(|| {
                 format!(
                     "the closed loop does not follow its linear model: max |T(x) - z| = {:.3e} exceeds {FOLLOW_RTOL:e} x max |z| = {:.3e}; tighten the integrator or check the start against the singular set of beta",
                     cmp.max_deviation,
@@ -143,8 +303,12 @@ fn run_n<const N: usize>(o: &SimulateOpts<'_>, sys: &ControlAffine, h: &Expr) ->
             let v = json!({
                 "system": sys.name,
                 "output": h.to_text(),
-                "poles": poles,
+                "poles": poles_json(&poles),
                 "k": ctrl.gains().iter().copied().collect::<Vec<_>>(),
+                "integrator": o.solver.to_json(),
+                "completed": stop.is_none(),
+                "stopped_at": stop.as_ref().map(|st| json!({"t": st.t, "x": st.x, "leading_coefficient": st.lead, "reason": st.cause})),
+                "t_last": cmp.t.last(),
                 "x0": x0.iter().copied().collect::<Vec<_>>(),
                 "t_end": o.t_end,
                 "final_x": last,
@@ -163,11 +327,14 @@ fn run_n<const N: usize>(o: &SimulateOpts<'_>, sys: &ControlAffine, h: &Expr) ->
             if o.format == Format::Json {
                 serde_json::to_string_pretty(&v).unwrap_or_default() + "\n"
             } else {
+                let stopped = stop.as_ref().map_or(String::new(), |st| {
+                    format!("stopped early at t = {}: {}\n", st.t, st.cause)
+                });
                 format!(
-                    "{}: output {}, poles {:?}, k = {:?}\nfinal x = {:?}\nmax |T(x(t)) - z(t)| = {:.3e} at t = {}\npeak |u| = {:.4}; steps {}, rejected {}, f-evals {}\n",
+                    "{}: output {}, poles [{}], k = {:?}\n{stopped}final x = {:?}\nmax |T(x(t)) - z(t)| = {:.3e} at t = {}\npeak |u| = {:.4}; steps {}, rejected {}, f-evals {}\nintegrator: {}\n",
                     sys.name,
                     h,
-                    poles,
+                    poles.iter().map(pole_text).collect::<Vec<_>>().join(", "),
                     ctrl.gains().iter().copied().collect::<Vec<_>>(),
                     last,
                     cmp.max_deviation,
@@ -175,11 +342,28 @@ fn run_n<const N: usize>(o: &SimulateOpts<'_>, sys: &ControlAffine, h: &Expr) ->
                     peak_u,
                     cmp.stats_plant.steps,
                     cmp.stats_plant.rejected,
-                    cmp.stats_plant.rhs_evals
+                    cmp.stats_plant.rhs_evals,
+                    o.solver.to_text()
                 )
             }
         }
     })
+}
+
+/// Poles in JSON: numbers when real, `"re+imi"` strings when complex.
+fn poles_json(poles: &[Complex64]) -> serde_json::Value {
+    serde_json::Value::Array(
+        poles
+            .iter()
+            .map(|p| {
+                if p.im == 0.0 {
+                    json!(p.re)
+                } else {
+                    json!(pole_text(p))
+                }
+            })
+            .collect(),
+    )
 }
 
 /// Runs `simulate`.
@@ -194,6 +378,42 @@ pub fn run(o: &SimulateOpts<'_>) -> Result<String> {
     }
     crate::util::require_numbers(&sys, "simulation")?;
     let h = choose_output(&sys, o.output)?;
+    // an output with r < n: input-output linearization, which `simulate` does not run;
+    // say what that output gives instead of failing inside the tuple
+    if let Ok(rd) = brunovsky_lie::relative_degree(&sys, &h, None, brunovsky_lie::RankTolerance::default())
+        && rd.r < sys.n()
+    {
+        let centre = vec![0.0; sys.n()];
+        let zd = brunovsky_lie::ZeroDynamics::new(&sys, &h, &centre, &Default::default());
+        let (xi, zd_text) = match &zd {
+            Ok(z) => (
+                z.xi.iter().map(|e| e.to_string()).collect::<Vec<_>>().join(", "),
+                match &z.zero_dynamics {
+                    Some(q) => q
+                        .iter()
+                        .zip(&z.eta_symbols)
+                        .map(|(q, e)| format!("{e}' = {q}"))
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    None => z
+                        .zero_dynamics_x
+                        .iter()
+                        .zip(&z.eta_states)
+                        .map(|(q, e)| format!("{e}' = {q} (on xi = 0)"))
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                },
+            ),
+            Err(e) => (String::new(), format!("not formed ({e})")),
+        };
+        return Err(CliError::Analysis(format!(
+            "`{}`: output {h} has relative degree r = {} < n = {}: it input-output linearizes (partial T = ({xi}), zero dynamics {zd_text}) but `simulate` runs full-state feedback linearization, which needs r = n; `brunovsky analyze {} --output \"{h}\"` gives the zero dynamics and their verdict",
+            sys.name,
+            rd.r,
+            sys.n(),
+            o.system
+        )));
+    }
     match sys.n() {
         1 => run_n::<1>(o, &sys, &h),
         2 => run_n::<2>(o, &sys, &h),

@@ -652,3 +652,307 @@ fn bad_input_exits_2_naming_the_culprit() {
         "l2",
     );
 }
+
+#[test]
+fn simulate_that_reaches_the_singular_set_keeps_the_trajectory_and_says_where() {
+    // issue 14 item 5: Khalil 13.1 (a = 1) from x0 = (5, 0) needs z2 = sin x2 < -1: x2 runs
+    // into -pi/2 where L_g L_f h = a cos x2 = 0 and the control grows without bound
+    let args = [
+        "simulate",
+        "systems/khalil_13_1.toml",
+        "--x0",
+        "5,0",
+        "--poles",
+        "-1,-2",
+        "--t-end",
+        "10",
+    ];
+    let out = run(&args);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("reached the singular set of beta"), "{err}");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["completed"], false);
+    let st = &v["stopped_at"];
+    let t = st["t"].as_f64().unwrap();
+    assert!(t > 0.05 && t < 1.0, "{st}");
+    let x2 = st["x"][1].as_f64().unwrap();
+    assert!((x2 + std::f64::consts::FRAC_PI_2).abs() < 1e-4, "{st}");
+    assert!(st["reason"].as_str().unwrap().contains("a*cos(x2)"));
+    assert_eq!(v["t_last"].as_f64().unwrap(), t);
+    // the CSV holds the trajectory up to there
+    let mut csv_args = args.to_vec();
+    csv_args.extend(["--format", "csv"]);
+    let csv = text(&csv_args);
+    let rows = csv.lines().count() - 1;
+    assert!(rows > 10, "{rows} rows");
+    let last_t: f64 = csv
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert_eq!(last_t, t);
+}
+
+/// Each numeric option takes a leading minus sign (issue 14 item 7): clap must pass
+/// the value on, and the command either runs or rejects the value by name.
+fn takes_negative(args: &[&str], option: &str, must_succeed: bool) {
+    let out = run(args);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("unexpected argument"), "{args:?}: {err}");
+    if must_succeed {
+        assert_eq!(out.status.code(), Some(0), "{args:?}: {err}");
+    } else {
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(option), "{args:?} should name {option}: {err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+    }
+}
+
+macro_rules! negative_option_tests {
+    ($($name:ident: [$($arg:expr),*] names $opt:expr, ok $ok:expr;)*) => {$(
+        #[test]
+        fn $name() {
+            takes_negative(&[$($arg),*], $opt, $ok);
+        }
+    )*};
+}
+
+negative_option_tests! {
+    negative_analyze_at: ["analyze", "systems/khalil_13_1.toml", "--at", "-0.5,1"] names "--at", ok true;
+    negative_analyze_at_pi: ["analyze", "systems/ball_and_beam.toml", "--at", "-pi/4,0,1,0.5"] names "--at", ok true;
+    negative_analyze_box: ["analyze", "systems/khalil_13_1.toml", "--box", "x1=-1..1"] names "--box", ok true;
+    negative_analyze_samples: ["analyze", "systems/khalil_13_1.toml", "--samples", "-1"] names "--samples", ok false;
+    negative_analyze_seed: ["analyze", "systems/khalil_13_1.toml", "--seed", "-3"] names "--seed", ok false;
+    negative_analyze_output: ["analyze", "systems/khalil_13_1.toml", "--output", "-x1"] names "--output", ok true;
+    negative_linearize_input: ["linearize", "systems/pendulum.toml", "--input", "-1"] names "--input", ok true;
+    negative_linearize_box: ["linearize", "systems/pendulum.toml", "--box", "theta=-1..1"] names "--box", ok true;
+    negative_simulate_x0: ["simulate", "systems/pendulum.toml", "--x0", "-0.5,0", "--poles", "-1,-2", "--t-end", "1"] names "--x0", ok true;
+    negative_simulate_t_end: ["simulate", "systems/pendulum.toml", "--x0", "0,0", "--poles", "-1,-2", "--t-end", "-1"] names "--t-end", ok false;
+    negative_simulate_dt_out: ["simulate", "systems/pendulum.toml", "--x0", "0,0", "--poles", "-1,-2", "--t-end", "1", "--dt-out", "-0.1"] names "--dt-out", ok false;
+    negative_simulate_rtol: ["simulate", "systems/pendulum.toml", "--x0", "0,0", "--poles", "-1,-2", "--t-end", "1", "--rtol", "-1e-6"] names "rtol", ok false;
+    negative_simulate_atol: ["simulate", "systems/pendulum.toml", "--x0", "0,0", "--poles", "-1,-2", "--t-end", "1", "--atol", "-1e-6"] names "atol", ok false;
+    negative_simulate_dt: ["simulate", "systems/pendulum.toml", "--x0", "0,0", "--poles", "-1,-2", "--t-end", "1", "--solver", "rk4", "--dt", "-0.01"] names "dt", ok false;
+    negative_rmrc_q0: ["rmrc", "--method", "jinv", "--q0", "-0.5,pi/2", "--target", "0,1", "--tspan", "0:0.5:2"] names "--q0", ok true;
+    negative_rmrc_target: ["rmrc", "--method", "jinv", "--q0", "0,pi/2", "--target", "-0.5,1", "--tspan", "0:0.5:2"] names "--target", ok true;
+    negative_rmrc_lambda: ["rmrc", "--method", "jinv", "--q0", "0,pi/2", "--target", "0,1", "--lambda", "-1"] names "--lambda", ok false;
+    negative_rmrc_mu: ["rmrc", "--method", "dls", "--q0", "0,pi/2", "--target", "0,1", "--mu", "-0.1"] names "mu", ok false;
+    negative_rmrc_sigma_min: ["rmrc", "--method", "svd", "--q0", "0,pi/2", "--target", "0,1", "--sigma-min", "-0.1"] names "sigma", ok false;
+    negative_rmrc_tspan: ["rmrc", "--method", "jinv", "--q0", "0,pi/2", "--target", "0,1", "--tspan", "-1:0.5:1"] names "--tspan", ok true;
+    negative_rmrc_l1: ["rmrc", "--method", "jinv", "--q0", "0,pi/2", "--target", "0,1", "--l1", "-1"] names "l1", ok false;
+    negative_rmrc_l2: ["rmrc", "--method", "jinv", "--q0", "0,pi/2", "--target", "0,1", "--l2", "-1"] names "l2", ok false;
+    negative_sweep_rmrc_axes: ["sweep", "rmrc", "--q1", "-1..1:2", "--q2", "-1..1:2", "--targets", "-0.5,1", "--tspan", "0:1:2", "--quiet"] names "--q1", ok true;
+    negative_sweep_rmrc_tol: ["sweep", "rmrc", "--q1", "0..1:2", "--q2", "1..2:2", "--tspan", "0:1:2", "--tol", "-1", "--quiet"] names "tol", ok false;
+    negative_sweep_poles_band: ["sweep", "poles", "systems/pendulum.toml", "--x0", "-0.5,0", "--poles", "-1,-2", "--scale", "1..2:2", "--t-end", "2", "--band", "-0.1", "--quiet"] names "band", ok false;
+    negative_sweep_poles_x0: ["sweep", "poles", "systems/pendulum.toml", "--x0", "-0.5,0", "--poles", "-1,-2", "--scale", "1..2:2", "--t-end", "2", "--quiet"] names "--x0", ok true;
+}
+
+#[test]
+fn simulate_takes_complex_poles_and_warns_on_the_right_half_plane() {
+    // issue 14 item 8: (s+1)^2 + 4 = s^2 + 2 s + 5, so k = (-5, -2)
+    let v = json(&[
+        "simulate",
+        "systems/pendulum.toml",
+        "--x0",
+        "0.5,0",
+        "--poles",
+        "-1+2i,-1-2i",
+        "--t-end",
+        "5",
+    ]);
+    assert_eq!(v["k"], serde_json::json!([-5.0, -2.0]), "{v}");
+    assert_eq!(v["poles"], serde_json::json!(["-1+2i", "-1-2i"]));
+    assert_eq!(v["follows_linear_model"], true);
+    // four poles, one pair with a pi expression, on the flexible joint
+    let v = json(&[
+        "simulate",
+        "systems/flexible_joint.toml",
+        "--x0",
+        "0.1,0,0,0",
+        "--poles",
+        "-1+2i,-1-2i,-3,-4",
+        "--t-end",
+        "1",
+    ]);
+    assert_eq!(v["poles"][2], -3.0);
+    // a pole with positive real part runs, with a warning on stderr
+    let out = run(&[
+        "simulate",
+        "systems/pendulum.toml",
+        "--x0",
+        "0.1,0",
+        "--poles",
+        "0.5+1i,0.5-1i",
+        "--t-end",
+        "1",
+    ]);
+    assert_eq!(out.status.code(), Some(0));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("0.5+1i") && err.contains("real part >= 0"), "{err}");
+    // a complex pole without its conjugate is refused
+    fails_naming(
+        &[
+            "simulate",
+            "systems/pendulum.toml",
+            "--x0",
+            "0,0",
+            "--poles",
+            "-1+2i,-3",
+            "--t-end",
+            "1",
+        ],
+        "conjugate",
+    );
+    fails_naming(
+        &[
+            "simulate",
+            "systems/pendulum.toml",
+            "--x0",
+            "0,0",
+            "--poles",
+            "-1+zi,-1-zi",
+            "--t-end",
+            "1",
+        ],
+        "--poles",
+    );
+}
+
+#[test]
+fn the_files_region_is_used_without_a_box() {
+    // issue 14 item 9: the pendulum's [region] theta = -4..4 contains the inverted +-pi
+    let v = json(&["linearize", "systems/pendulum.toml", "--format", "json"]);
+    let mut thetas: Vec<f64> = v["equilibria"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e["x"][0].as_f64().unwrap())
+        .collect();
+    thetas.sort_by(f64::total_cmp);
+    assert_eq!(thetas.len(), 3, "{thetas:?}");
+    assert!((thetas[0] + std::f64::consts::PI).abs() < 1e-9 && thetas[1].abs() < 1e-9);
+    // a --box entry replaces the file's interval of that state
+    let v = json(&[
+        "linearize",
+        "systems/pendulum.toml",
+        "--box",
+        "theta=-1..1",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(v["equilibria"].as_array().unwrap().len(), 1);
+    let v = json(&[
+        "analyze",
+        "systems/two_link_arm.toml",
+        "--format",
+        "json",
+        "--box",
+        "q2=-3..3",
+    ]);
+    assert_eq!(v["region"][1], serde_json::json!([-3.0, 3.0]));
+    assert_eq!(v["region"][0], serde_json::json!([-2.0, 2.0]));
+    // the help example of linearize runs on the pendulum's states
+    let help = text(&["linearize", "--help"]);
+    assert!(help.contains("theta=-4..4"), "{help}");
+}
+
+const NOT_LINEARIZABLE: &str = "crates/brunovsky-cli/tests/data/no_output_not_linearizable.toml";
+
+#[test]
+fn no_output_says_why() {
+    // issue 14 item 10
+    fails_naming(
+        &[
+            "simulate",
+            NOT_LINEARIZABLE,
+            "--x0",
+            "0,0,0,0",
+            "--poles",
+            "-1,-2,-3,-4",
+            "--t-end",
+            "1",
+        ],
+        "not input-state linearizable",
+    );
+    let v = json(&["analyze", NOT_LINEARIZABLE, "--format", "json"]);
+    assert_eq!(v["output"], serde_json::Value::Null);
+    assert!(
+        v["note"]
+            .as_str()
+            .unwrap()
+            .contains("not input-state linearizable"),
+        "{}",
+        v["note"]
+    );
+}
+
+#[test]
+fn output_with_r_below_n_gives_partial_t_and_zero_dynamics() {
+    // issue 14 item 11: the ball and beam's y = x1 has r = 3 < n = 4
+    let v = json(&["analyze", "systems/ball_and_beam.toml", "--format", "json"]);
+    assert_eq!(v["relative_degree"], 3);
+    assert_eq!(v["T_partial"], true);
+    assert_eq!(v["T"].as_array().unwrap().len(), 3);
+    assert_eq!(v["T"][0], "x1");
+    assert_eq!(v["zero_dynamics"]["eta_states"], serde_json::json!(["x4"]));
+    assert!(v["zero_dynamics"]["verdict"].as_str().is_some());
+    assert!(v["beta"].as_str().unwrap().contains("x1*x4"), "{}", v["beta"]);
+    // the pendulum with y = omega: r = 1, eta = theta, zero dynamics theta' = 0 (inconclusive)
+    let v = json(&[
+        "analyze",
+        "systems/pendulum.toml",
+        "--format",
+        "json",
+        "--output",
+        "omega",
+    ]);
+    assert_eq!(v["relative_degree"], 1);
+    assert_eq!(
+        v["zero_dynamics"]["eta_dot"],
+        serde_json::json!(["0"]),
+        "{}",
+        v["zero_dynamics"]
+    );
+    assert!(
+        v["zero_dynamics"]["verdict"]
+            .as_str()
+            .unwrap()
+            .starts_with("inconclusive")
+    );
+    // simulate says what the output gives instead of failing in the tuple
+    fails_naming(
+        &[
+            "simulate",
+            "systems/ball_and_beam.toml",
+            "--x0",
+            "0.1,0,0,0",
+            "--poles",
+            "-1,-2,-3,-4",
+            "--t-end",
+            "1",
+        ],
+        "r = 3 < n = 4",
+    );
+}
+
+#[test]
+fn mimo_formats_work_or_are_refused() {
+    // issue 14 item 12
+    fails_naming(
+        &["analyze", "systems/two_link_arm.toml", "--format", "latex"],
+        "--format",
+    );
+    let md = text(&["analyze", "systems/two_link_arm.toml", "--format", "markdown"]);
+    assert!(md.starts_with("# Analysis of two-link arm"), "{md}");
+    let t = text(&["analyze", "systems/two_link_arm.toml", "--at", "0,0.5,0,0"]);
+    assert!(t.contains("-- at x") && t.contains("det A"), "{t}");
+}

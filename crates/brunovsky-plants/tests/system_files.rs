@@ -456,3 +456,57 @@ fn two_link_file_equals_plant_symbolically() {
     assert!(!(file.f[2].clone() - plant.f[3].clone()).is_zero().is_zero());
     assert!(!(file.g[0][2].clone() - plant.g[1][3].clone()).is_zero().is_zero());
 }
+
+#[test]
+fn region_table_gives_intervals_and_its_errors_name_the_state() {
+    let src = format!("{GOOD}[region]\nx1 = \"-pi..pi\"\n");
+    let file = brunovsky_plants::parse_system_file(&src, "r.toml").unwrap();
+    let pi = std::f64::consts::PI;
+    assert_eq!(file.region, vec![Some((-pi, pi)), None]);
+    // a state not in the file, a malformed interval, reversed bounds, a name in a bound
+    let cases: [(&str, (usize, usize), &str); 5] = [
+        ("x9 = \"0..1\"", (10, 1), "`x9` is not a state"),
+        ("x2 = \"0,1\"", (10, 6), "[region] x2"),
+        ("x2 = \"1..0\"", (10, 6), "lower bound 1 exceeds upper bound 0"),
+        ("x2 = \"-a..1\"", (10, 6), "uses the name `a`"),
+        ("x2 = 3", (10, 6), "not a string"),
+    ];
+    for (entry, (line, column), says) in cases {
+        let src = format!("{GOOD}[region]\n{entry}\n");
+        match brunovsky_plants::parse_system_file(&src, "r.toml") {
+            Err(e @ PlantError::SystemFile { .. }) => {
+                let PlantError::SystemFile {
+                    line: l, column: c, ..
+                } = &e
+                else {
+                    unreachable!()
+                };
+                assert_eq!((*l, *c), (line, column), "{entry}: {e}");
+                assert!(e.to_string().contains(says), "{entry}: {e}");
+            }
+            other => panic!("{entry}: expected a system-file error, got {other:?}"),
+        }
+    }
+    // every shipped file carries a region for every state
+    for f in [
+        "flexible_joint",
+        "pendulum",
+        "quadratic",
+        "khalil_13_1",
+        "ball_and_beam",
+        "two_link_arm",
+    ] {
+        let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("../../systems/{f}.toml"));
+        let file = brunovsky_plants::load_system_file(&path).unwrap();
+        assert!(file.region.iter().all(Option::is_some), "{f}: {:?}", file.region);
+    }
+    let pendulum = brunovsky_plants::load_system_file(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../systems/pendulum.toml"),
+    )
+    .unwrap();
+    assert_eq!(
+        pendulum.region[0],
+        Some((-4.0, 4.0)),
+        "+-pi must be inside the pendulum's region"
+    );
+}
