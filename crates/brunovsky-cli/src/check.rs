@@ -25,7 +25,7 @@ struct ClaimsFile {
     #[serde(default)]
     rename: BTreeMap<String, String>,
     #[serde(default)]
-    claim: Vec<Claim>,
+    claim: Vec<toml::Spanned<toml::Value>>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -70,6 +70,10 @@ pub struct ClaimResult {
     pub method: String,
     /// The author's note.
     pub note: Option<String>,
+    /// When the claim itself is malformed (unknown `what`, a value of the wrong shape,
+    /// an unknown symbol, …): `file:line:column: what is wrong`. It is reported and the
+    /// other claims are still checked; `holds` is then `false`.
+    pub error: Option<String>,
 }
 
 struct Ctx<'a> {
@@ -202,6 +206,7 @@ fn compare(name: String, eq: &str, note: Option<String>, pairs: Vec<(String, Exp
         difference,
         method: method.to_string(),
         note,
+        error: None,
     }
 }
 
@@ -217,7 +222,16 @@ fn exact(name: String, eq: &str, note: Option<String>, holds: bool, what: String
         },
         method: "exact".into(),
         note,
+        error: None,
     }
+}
+
+/// 1-based line and column (in characters) of byte offset `at` of `src`.
+fn line_col(src: &str, at: usize) -> (usize, usize) {
+    let before = &src[..at.min(src.len())];
+    let line = before.matches('\n').count() + 1;
+    let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, column)
 }
 
 fn labelled(prefix: &str, claimed: Vec<Expr>, derived: &[Expr]) -> Vec<(String, Expr, Expr)> {
@@ -260,10 +274,49 @@ pub fn check_claims(
         path: claims_path.into(),
         message: format!("cannot read: {e}"),
     })?;
-    let file: ClaimsFile = toml::from_str(&src).map_err(|e| CliError::File {
-        path: claims_path.into(),
-        message: e.to_string().replace('\n', " "),
+    let file: ClaimsFile = toml::from_str(&src).map_err(|e| {
+        let (line, column) = line_col(&src, e.span().map_or(0, |s| s.start));
+        CliError::File {
+            path: format!("{claims_path}:{line}:{column}"),
+            message: e.message().trim_end().replace('\n', " "),
+        }
     })?;
+    // each claim is read on its own, so one malformed claim does not hide the others
+    let claims: Vec<(String, std::result::Result<Claim, String>)> = file
+        .claim
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            // errors of a claim point at its `value` (most are about it), else at its table
+            let span = c.span();
+            let start = span.start.min(src.len());
+            let end = src[start..]
+                .match_indices("[[")
+                .map(|(k, _)| start + k)
+                .find(|&k| k > start)
+                .unwrap_or(src.len())
+                .max(span.end.min(src.len()));
+            let body = &src[start..end];
+            let value_at = body
+                .match_indices("value")
+                .find(|(k, _)| *k == 0 || body.as_bytes()[k - 1] == b'\n')
+                .map(|(k, _)| {
+                    let rest = &body[k..];
+                    let v = rest.find(['"', '\'', '[']).filter(|&q| !rest[..q].contains('\n'));
+                    start + k + v.unwrap_or(0)
+                });
+            let (line, column) = line_col(&src, value_at.unwrap_or(span.start));
+            let at = format!("{claims_path}:{line}:{column}");
+            let parsed = c.get_ref().clone().try_into::<Claim>().map_err(|e| {
+                format!(
+                    "{at}: claim {}: {}",
+                    i + 1,
+                    e.message().trim_end().replace('\n', " ")
+                )
+            });
+            (at, parsed)
+        })
+        .collect();
     let mut rename = HashMap::new();
     for (from, to) in &file.rename {
         let (Ok(a), Ok(b)) = (Symbol::try_new(from), Symbol::try_new(to)) else {
@@ -281,7 +334,11 @@ pub fn check_claims(
         .chain(values.iter().map(|(p, v)| (p.clone(), v.clone())))
         .collect();
     // The output to derive with: a `lambda` claim, else the file's output.
-    let lambda = match file.claim.iter().find(|c| c.what == "lambda") {
+    let lambda = match claims
+        .iter()
+        .filter_map(|(_, c)| c.as_ref().ok())
+        .find(|c| c.what == "lambda")
+    {
         Some(Claim {
             value: ClaimValue::Scalar(text),
             ..
@@ -303,9 +360,45 @@ pub fn check_claims(
         lambda,
         path: claims_path,
     };
-    let n = sys.n();
     let mut out = vec![];
-    for c in &file.claim {
+    for (at, c) in &claims {
+        let r = match c {
+            Ok(c) => check_one(&ctx, c, claims_path).map_err(|e| {
+                // the CLI error names the claims file; give the claim's position instead
+                let msg = match e {
+                    CliError::File { path, message } if path == claims_path => message,
+                    other => other.to_string(),
+                };
+                format!("{at}: {msg}")
+            }),
+            Err(e) => Err(e.clone()),
+        };
+        out.push(r.unwrap_or_else(|e| {
+            let what = c.as_ref().map_or("?".to_string(), |c| c.what.clone());
+            ClaimResult {
+                name: what,
+                equation: c
+                    .as_ref()
+                    .ok()
+                    .and_then(|c| c.equation.clone())
+                    .unwrap_or_default(),
+                holds: false,
+                difference: vec![],
+                method: "not checked".into(),
+                note: c.as_ref().ok().and_then(|c| c.note.clone()),
+                error: Some(e),
+            }
+        }));
+    }
+    Ok((out, d))
+}
+
+/// Checks one claim against the derivation.
+fn check_one(ctx: &Ctx<'_>, c: &Claim, claims_path: &str) -> Result<ClaimResult> {
+    let sys = ctx.sys;
+    let d = ctx.d;
+    let n = sys.n();
+    {
         let eq = c.equation.clone().unwrap_or_default();
         let note = c.note.clone();
         let w = c.what.as_str();
@@ -438,16 +531,49 @@ pub fn check_claims(
                     ),
                 )
             }
+            "alpha" | "beta" | "T"
+                if d.tuple.is_none() && d.relative_degree.as_ref().is_some_and(|r| r.r < n) =>
+            {
+                // r < n: the partial T = (h, ..., L_f^(r-1) h) and input-output linearization's
+                // alpha = -L_f^r h / L_g L_f^(r-1) h, beta = 1 / L_g L_f^(r-1) h
+                let rd = d.relative_degree.as_ref().expect("guarded");
+                let r = rd.r;
+                match w {
+                    "T" => compare(
+                        "T (partial, r < n)".into(),
+                        &eq,
+                        note,
+                        labelled("T", ctx.vector(w, &c.value, r, &[])?, &rd.lf[..r]),
+                    ),
+                    "alpha" => {
+                        let derived = -(rd.lf[r].checked_div(&rd.leading)?);
+                        compare(
+                            "alpha (input-output, r < n)".into(),
+                            &eq,
+                            note,
+                            vec![(String::new(), ctx.scalar(w, &c.value, &[])?, derived)],
+                        )
+                    }
+                    _ => {
+                        let derived = Expr::one().checked_div(&rd.leading)?;
+                        compare(
+                            "beta (input-output, r < n)".into(),
+                            &eq,
+                            note,
+                            vec![(String::new(), ctx.scalar(w, &c.value, &[])?, derived)],
+                        )
+                    }
+                }
+            }
             "alpha" | "beta" | "T" | "Tinv" | "A" | "B" => {
                 let Some(t) = &d.tuple else {
-                    out.push(exact(
+                    return Ok(exact(
                         w.into(),
                         &eq,
                         note,
                         false,
                         "no tuple: the relative degree is not n".into(),
                     ));
-                    continue;
                 };
                 match w {
                     "alpha" => compare(
@@ -536,9 +662,8 @@ pub fn check_claims(
                 });
             }
         };
-        out.push(r);
+        Ok(r)
     }
-    Ok((out, d))
 }
 
 fn num(v: f64) -> Expr {
@@ -563,12 +688,14 @@ pub fn render(results: &[ClaimResult], format: Format) -> Result<String> {
                         "difference": r.difference.iter().map(|(l, d)| json!({"element": l, "claimed_minus_derived": d})).collect::<Vec<_>>(),
                         "method": r.method,
                         "note": r.note,
+                        "error": r.error,
                     })
                 })
                 .collect();
             let holds = results.iter().filter(|r| r.holds).count();
+            let malformed = results.iter().filter(|r| r.error.is_some()).count();
             Ok(serde_json::to_string_pretty(&json!({
-                "claims": v, "holds": holds, "differs": results.len() - holds
+                "claims": v, "holds": holds, "differs": results.len() - holds - malformed, "malformed": malformed
             }))
             .unwrap_or_default()
                 + "\n")
@@ -576,6 +703,10 @@ pub fn render(results: &[ClaimResult], format: Format) -> Result<String> {
         Format::Text | Format::Markdown => {
             let mut s = String::new();
             for r in results {
+                if let Some(e) = &r.error {
+                    s.push_str(&format!("MALFORMED  {e}\n"));
+                    continue;
+                }
                 let status = if r.holds { "holds  " } else { "DIFFERS" };
                 s.push_str(&format!(
                     "eq. ({:>7})  {:<22} {} ({})\n",
@@ -590,10 +721,16 @@ pub fn render(results: &[ClaimResult], format: Format) -> Result<String> {
                 }
             }
             let holds = results.iter().filter(|r| r.holds).count();
+            let malformed = results.iter().filter(|r| r.error.is_some()).count();
             s.push_str(&format!(
-                "{holds} of {} claims hold; {} differ\n",
+                "{holds} of {} claims hold; {} differ{}\n",
                 results.len(),
-                results.len() - holds
+                results.len() - holds - malformed,
+                if malformed > 0 {
+                    format!("; {malformed} malformed (not checked)")
+                } else {
+                    String::new()
+                }
             ));
             Ok(s)
         }

@@ -88,7 +88,7 @@ enum Command {
     },
     /// Check hand-derived results (a claims file) against the derivation.
     #[command(
-        after_help = "Example:\n  brunovsky check systems/flexible_joint.toml systems/claims/homework_flexible_joint.toml\n\nExit status 0 when every claim holds, 1 when any differs."
+        after_help = "Example:\n  brunovsky check systems/flexible_joint.toml systems/claims/homework_flexible_joint.toml\n\nExit status 0 when every claim holds, 1 when any differs, 2 when a claim is malformed (each malformed claim is reported with its line and column; the others are still checked)."
     )]
     Check {
         /// The system file.
@@ -305,7 +305,19 @@ fn run(cli: Cli) -> Result<(String, u8)> {
             format,
         } => {
             let (results, _) = check::check_claims(&system, &claims, numeric)?;
-            let code = if results.iter().all(|r| r.holds) { 0 } else { 1 };
+            let malformed: Vec<&str> = results.iter().filter_map(|r| r.error.as_deref()).collect();
+            let code = if let Some(first) = malformed.first() {
+                eprintln!(
+                    "brunovsky: {} malformed claim(s), not checked (the others were); first: {}",
+                    malformed.len(),
+                    first.replace('\n', " ")
+                );
+                2
+            } else if results.iter().all(|r| r.holds) {
+                0
+            } else {
+                1
+            };
             (check::render(&results, format)?, code)
         }
         Command::Linearize {

@@ -121,10 +121,20 @@ fn a_singular_operating_point_is_an_error_not_a_number() {
         ],
         &["non-finite", "t = 0"],
     );
-    // beta evaluated there: a domain error naming beta
-    rejects(
-        &["analyze", &path, "--at", "1,0"],
-        &["beta", "undefined at this point"],
+    // beta evaluated there: not an abort (issue 14 item 3) but beta = null with the reason
+    let out = run(&["analyze", &path, "--at", "1,0", "--format", "json"]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["at"]["beta"], serde_json::Value::Null);
+    assert!(
+        v["at"]["undefined"]["beta"].as_str().unwrap().contains("beta"),
+        "{}",
+        v["at"]
     );
     // off the singular set the same file works
     let out = run(&[
@@ -194,11 +204,19 @@ fn malformed_system_files_are_rejected_by_every_command_that_reads_them() {
 
 #[test]
 fn malformed_claims_files_are_rejected() {
+    // a malformed claim is reported (exit 2, one line on stderr naming the file, line and
+    // column) and does not stop the others from being checked (their results on stdout)
     for (file, culprits) in CLAIMS {
         let path = format!("{CORPUS}/{file}");
-        let mut expect: Vec<&str> = vec![&path];
-        expect.extend(culprits.iter());
-        rejects(&["check", "systems/khalil_13_1.toml", &path], &expect);
+        let out = run(&["check", "systems/khalil_13_1.toml", &path]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{file}: {err}");
+        assert_eq!(err.lines().count(), 1, "{file}: {err}");
+        assert!(err.contains(&path), "{file}: {err}");
+        for c in *culprits {
+            assert!(err.contains(c), "{file}: stderr should name `{c}`: {err}");
+        }
+        assert!(String::from_utf8_lossy(&out.stdout).contains("MALFORMED"));
     }
     rejects(
         &["check", "systems/khalil_13_1.toml", "no/such/claims.toml"],
@@ -252,7 +270,7 @@ fn bad_simulate_arguments() {
             "--t-end",
             "1",
         ],
-        &["relative degree 3", "r = n = 4"],
+        &["relative degree r = 3 < n = 4", "needs r = n", "zero dynamics"],
     );
     // the state overflows at once: a typed integrator error, not NaN rows
     rejects(

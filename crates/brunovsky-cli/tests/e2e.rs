@@ -956,3 +956,61 @@ fn mimo_formats_work_or_are_refused() {
     let t = text(&["analyze", "systems/two_link_arm.toml", "--at", "0,0.5,0,0"]);
     assert!(t.contains("-- at x") && t.contains("det A"), "{t}");
 }
+
+#[test]
+fn a_malformed_claim_is_reported_with_its_position_and_the_others_are_checked() {
+    // issue 14 item 13
+    let out = run(&[
+        "check",
+        "systems/khalil_13_1.toml",
+        "crates/brunovsky-cli/tests/data/mixed_claims.toml",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains("3 malformed") && err.contains("mixed_claims.toml:9:9"),
+        "{err}"
+    );
+    let v = {
+        let out = run(&[
+            "check",
+            "systems/khalil_13_1.toml",
+            "crates/brunovsky-cli/tests/data/mixed_claims.toml",
+            "--format",
+            "json",
+        ]);
+        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()
+    };
+    assert_eq!(v["holds"], 2, "{v}");
+    assert_eq!(v["malformed"], 3);
+    let errors: Vec<&str> = v["claims"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|c| c["error"].as_str())
+        .collect();
+    assert!(
+        errors[0].contains(":9:9: claim `beta`") && errors[0].contains("column 13"),
+        "{errors:?}"
+    );
+    assert!(errors[1].contains(":13:9: claim `M`"), "{errors:?}");
+    assert!(
+        errors[2].contains(":17:9: claim 4: unknown field `wat`"),
+        "{errors:?}"
+    );
+}
+
+#[test]
+fn check_with_r_below_n_compares_the_partial_t() {
+    // issue 14 item 11 for `check`
+    let v = json(&[
+        "check",
+        "systems/ball_and_beam.toml",
+        "crates/brunovsky-cli/tests/data/ball_and_beam_io_claims.toml",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(v["holds"], 3, "{v}");
+    assert_eq!(v["claims"][1]["name"], "T (partial, r < n)");
+}
