@@ -468,7 +468,7 @@ fn check_one(ctx: &Ctx<'_>, c: &Claim, claims_path: &str) -> Result<ClaimResult>
             }
             "lambda" => {
                 let l = ctx.lambda(w)?;
-                let oc = brunovsky_lie::check_linearizing_output(&sys, &l)?;
+                let oc = brunovsky_lie::check_linearizing_output(sys, &l)?;
                 exact(
                     "lambda".into(),
                     &eq,

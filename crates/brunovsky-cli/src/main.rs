@@ -33,14 +33,14 @@ struct Cli {
 
 #[derive(clap::Args, Clone, Copy)]
 struct SolverArgs {
-    /// Integrator: ode45 (MATLAB-compatible), dp45, dop853 (high order), rk4 (fixed step).
+    /// Integrator: ode45 (MATLAB-compatible, RelTol 1e-3, AbsTol 1e-6), dp45, dop853 (high order), rk4 (fixed step). Default: dop853 for `simulate`, dp45 for `sweep poles`, ode45 for `rmrc` and `sweep rmrc`; every output records the one used.
     #[arg(long, value_enum)]
     solver: Option<Solver>,
-    /// Relative tolerance (dp45, dop853).
-    #[arg(long, default_value_t = 1e-9, allow_hyphen_values = true)]
+    /// Relative tolerance (dp45, dop853; ode45 keeps MATLAB's 1e-3).
+    #[arg(long, default_value = "1e-9", allow_hyphen_values = true)]
     rtol: f64,
-    /// Absolute tolerance (dp45, dop853).
-    #[arg(long, default_value_t = 1e-12, allow_hyphen_values = true)]
+    /// Absolute tolerance (dp45, dop853; ode45 keeps MATLAB's 1e-6).
+    #[arg(long, default_value = "1e-12", allow_hyphen_values = true)]
     atol: f64,
     /// Fixed step (rk4).
     #[arg(long, default_value_t = 1e-3, allow_hyphen_values = true)]
@@ -67,7 +67,7 @@ enum Command {
     Analyze {
         /// The system file (TOML).
         system: String,
-        /// A candidate linearizing output (else the file's `output`, else the first found).
+        /// A candidate linearizing output (else the file's `output`, else the first found); several inputs: `h1;h2`.
         #[arg(long, allow_hyphen_values = true)]
         output: Option<String>,
         /// The region: `state=lo..hi` entries, comma-separated; other states take the file's `[region]`, else -2..2.
@@ -79,10 +79,10 @@ enum Command {
         /// Seed of the random points.
         #[arg(long, default_value_t = 1, allow_hyphen_values = true)]
         seed: u64,
-        /// Also evaluate M, T, alpha, beta at this state (comma-separated; pi expressions allowed).
+        /// Also evaluate M, its rank, T, alpha, beta at this state (comma-separated; pi expressions allowed; on the singular set the undefined ones are null with the reason). Multi-input: M, the decoupling matrix and the ranks.
         #[arg(long, allow_hyphen_values = true)]
         at: Option<String>,
-        /// Output format.
+        /// Output format: text, json, latex or markdown (several inputs: text, json or markdown).
         #[arg(long, value_enum, default_value_t = Format::Text)]
         format: Format,
     },
@@ -121,7 +121,7 @@ enum Command {
     },
     /// Simulate the feedback-linearized closed loop beside its linear model.
     #[command(
-        after_help = "Example:\n  brunovsky simulate systems/flexible_joint.toml --x0 pi/6,pi/3,1,2 --poles -1,-2,-3,-4 --t-end 10 --format json"
+        after_help = "Example:\n  brunovsky simulate systems/flexible_joint.toml --x0 -pi/6,pi/3,1,2 --poles -1+2i,-1-2i,-3,-4 --t-end 10 --format json\n\nA run that reaches the singular set of beta stops there with a warning naming the state, the time and the expression; the output keeps the trajectory up to there."
     )]
     Simulate {
         /// The system file.
@@ -129,13 +129,13 @@ enum Command {
         /// Initial state (comma-separated; pi expressions allowed).
         #[arg(long, allow_hyphen_values = true)]
         x0: String,
-        /// Poles of the linear loop (real, one per state).
+        /// Poles of the linear loop, one per state: real (`-1`) or complex-conjugate pairs (`-1+2i,-1-2i`); a pole with real part >= 0 draws a warning.
         #[arg(long, allow_hyphen_values = true)]
         poles: String,
         /// End time (s).
         #[arg(long = "t-end", allow_hyphen_values = true)]
         t_end: f64,
-        /// Output interval (default t_end/1000).
+        /// Output interval (default: t_end/1000).
         #[arg(long = "dt-out", allow_hyphen_values = true)]
         dt_out: Option<f64>,
         /// The linearizing output.

@@ -39,7 +39,7 @@ pub struct SolverOpts {
 impl SolverOpts {
     /// What an output records of the integrator: its name and the tolerances or the
     /// step it ran with (ode45: MATLAB's RelTol 1e-3, AbsTol 1e-6).
-    pub fn to_json(&self) -> serde_json::Value {
+    pub fn to_json(self) -> serde_json::Value {
         match self.solver {
             Solver::Ode45 => serde_json::json!({"solver": "ode45", "rtol": 1e-3, "atol": 1e-6}),
             Solver::Dp45 => serde_json::json!({"solver": "dp45", "rtol": self.rtol, "atol": self.atol}),
@@ -49,7 +49,7 @@ impl SolverOpts {
     }
 
     /// [`SolverOpts::to_json`] as one line of text (`dop853, rtol 1e-9, atol 1e-12`).
-    pub fn to_text(&self) -> String {
+    pub fn to_text(self) -> String {
         match self.solver {
             Solver::Ode45 => "ode45, rtol 1e-3, atol 1e-6".into(),
             Solver::Dp45 => format!("dp45, rtol {:e}, atol {:e}", self.rtol, self.atol),

@@ -1014,3 +1014,54 @@ fn check_with_r_below_n_compares_the_partial_t() {
     assert_eq!(v["holds"], 3, "{v}");
     assert_eq!(v["claims"][1]["name"], "T (partial, r < n)");
 }
+
+#[test]
+fn outputs_record_the_integrator_and_verdicts_read_as_words() {
+    // issue 14 item 14
+    let v = json(&[
+        "simulate",
+        "systems/pendulum.toml",
+        "--x0",
+        "0.5,0",
+        "--poles",
+        "-1,-2",
+        "--t-end",
+        "1",
+    ]);
+    assert_eq!(
+        v["integrator"],
+        serde_json::json!({"solver": "dop853", "rtol": 1e-9, "atol": 1e-12})
+    );
+    let v = json(&[
+        "simulate",
+        "systems/pendulum.toml",
+        "--x0",
+        "0.5,0",
+        "--poles",
+        "-1,-2",
+        "--t-end",
+        "1",
+        "--solver",
+        "rk4",
+        "--dt",
+        "0.01",
+    ]);
+    assert_eq!(v["integrator"], serde_json::json!({"solver": "rk4", "dt": 0.01}));
+    let v = json(&[
+        "rmrc", "--method", "jinv", "--q0", "0,pi/2", "--target", "0,1", "--tspan", "0:0.5:2", "--format",
+        "json",
+    ]);
+    assert_eq!(v["integrator"]["solver"], "ode45");
+    let t = text(&["analyze", "systems/khalil_13_1.toml"]);
+    assert!(
+        t.contains("verdict: linearizable away from the singular set"),
+        "{t}"
+    );
+    assert!(!t.contains("LinearizableAwayFromSingularSet"));
+    assert!(!t.contains("failing sample points"), "{t}");
+    let help = text(&["simulate", "--help"]);
+    assert!(
+        help.contains("Default: dop853 for `simulate`") && help.contains("[default: 1e-9]"),
+        "{help}"
+    );
+}

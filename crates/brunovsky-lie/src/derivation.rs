@@ -79,6 +79,15 @@ pub struct Derivation {
     pub round_trip: Option<RoundTripCheck>,
 }
 
+/// The verdict in words (`linearizable away from the singular set`, not the enum name).
+pub fn verdict_words(v: crate::Verdict) -> &'static str {
+    match v {
+        crate::Verdict::Linearizable => "linearizable",
+        crate::Verdict::LinearizableAwayFromSingularSet => "linearizable away from the singular set",
+        crate::Verdict::NotLinearizable => "not linearizable",
+    }
+}
+
 impl Derivation {
     /// Runs every step for `sys` over `region`, with the output `output` (when
     /// `None`: the system's first output, else the first linearizing output found).
@@ -216,19 +225,35 @@ impl Derivation {
                 ),
             );
         }
+        let where_fails = if inv.failing_count == 0 {
+            format!(
+                "no bracket leaves the span at any of the {} sample points",
+                inv.points
+            )
+        } else if inv.involutive {
+            // exact involutivity holds generically; at these points the span's rank drops
+            // (it is singular there), so a bracket is not in it only there
+            format!(
+                "a bracket leaves the span at {} of {} sample points, where the distribution's rank drops ({} singular points): it is singular there, not non-involutive",
+                inv.failing_count, inv.points, inv.singular_count
+            )
+        } else {
+            format!(
+                "a bracket leaves the span at {} of {} sample points",
+                inv.failing_count, inv.points
+            )
+        };
         push(
             &mut s,
-            format!(
-                "involutive: {} ({}); failing sample points: {} of {}",
-                inv.involutive, inv.method, inv.failing_count, inv.points
-            ),
+            format!("involutive: {} ({}); {where_fails}", inv.involutive, inv.method),
         );
         push(&mut s, String::new());
         push(
             &mut s,
             format!(
-                "verdict: {:?} ({})",
-                self.linearizability.verdict, self.linearizability.method
+                "verdict: {} ({})",
+                verdict_words(self.linearizability.verdict),
+                self.linearizability.method
             ),
         );
         let lin = &self.linearizability;
