@@ -87,8 +87,17 @@ pub fn run(system: &str, region_box: Option<&str>, input: Option<&str>, format: 
                     .collect();
                 s.push_str(&format!("  eigenvalues: {}\n", eig.join(", ")));
             }
-            s
+            if format == Format::Markdown {
+                format!("# Equilibria of {}\n\n```text\n{s}```\n", sys.name)
+            } else {
+                s
+            }
         }
-        _ => return Err(CliError::arg("--format", "linearize writes text or json")),
+        _ => {
+            return Err(CliError::arg(
+                "--format",
+                "linearize writes text, json or markdown",
+            ));
+        }
     })
 }

@@ -1065,3 +1065,17 @@ fn outputs_record_the_integrator_and_verdicts_read_as_words() {
         "{help}"
     );
 }
+
+#[test]
+fn linearize_formats_work_or_are_refused() {
+    // issue 14 item 12: markdown is markdown, latex is refused with one line
+    let md = text(&["linearize", "systems/pendulum.toml", "--format", "markdown"]);
+    assert!(
+        md.starts_with("# Equilibria of pendulum with friction\n\n```text\n"),
+        "{md}"
+    );
+    fails_naming(
+        &["linearize", "systems/pendulum.toml", "--format", "latex"],
+        "--format",
+    );
+}
