@@ -11,7 +11,7 @@
 //! the system is *controllable* there.
 //!
 //! This differs from the rank of $[\mathrm{ad}_f^k g_j]_{k<n}$ (the controllability
-//! matrix of [`crate::controllability`]): for the kinematic unicycle ($f = 0$) that
+//! matrix of [`crate::controllability()`]): for the kinematic unicycle ($f = 0$) that
 //! matrix has rank 2 of 3, while the accessibility algebra (with $[g_1, g_2]$) has
 //! rank 3 and the unicycle is controllable.
 //!
