@@ -53,10 +53,18 @@ pub fn vector_n(arg: &str, text: &str, n: usize) -> Result<Vec<f64>> {
 /// Default interval of a state that `--box` does not mention.
 pub const DEFAULT_INTERVAL: (f64, f64) = (-2.0, 2.0);
 
-/// A box over the named states: `name=lo..hi` entries separated by commas;
-/// states not named get [`DEFAULT_INTERVAL`].
-pub fn state_box(arg: &str, text: Option<&str>, states: &[Symbol]) -> Result<Vec<(f64, f64)>> {
-    let mut bounds = vec![DEFAULT_INTERVAL; states.len()];
+/// A box over the named states: `name=lo..hi` entries separated by commas, over a
+/// base box: a state not named in `text` gets its interval in
+/// `base` (a system file's `[region]`) when there is one, else [`DEFAULT_INTERVAL`].
+pub fn state_box_over(
+    arg: &str,
+    text: Option<&str>,
+    states: &[Symbol],
+    base: &[Option<(f64, f64)>],
+) -> Result<Vec<(f64, f64)>> {
+    let mut bounds: Vec<(f64, f64)> = (0..states.len())
+        .map(|i| base.get(i).copied().flatten().unwrap_or(DEFAULT_INTERVAL))
+        .collect();
     let Some(text) = text else { return Ok(bounds) };
     for entry in text.split(',').filter(|e| !e.trim().is_empty()) {
         let (name, range) = entry.split_once('=').ok_or_else(|| {
@@ -141,12 +149,27 @@ mod tests {
     #[test]
     fn boxes_name_states() {
         let s = vec![Symbol::new("q1"), Symbol::new("q2")];
-        let b = state_box("--box", Some("q2=-pi..pi"), &s).unwrap();
+        let b = state_box_over("--box", Some("q2=-pi..pi"), &s, &[]).unwrap();
         assert_eq!(b[0], DEFAULT_INTERVAL);
         assert!((b[1].1 - std::f64::consts::PI).abs() < 1e-15);
-        let e = state_box("--box", Some("w9=0..1"), &s).unwrap_err().to_string();
+        let e = state_box_over("--box", Some("w9=0..1"), &s, &[])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("w9") && e.contains("q1, q2"), "{e}");
-        assert!(state_box("--box", Some("q1=1..0"), &s).is_err());
+        assert!(state_box_over("--box", Some("q1=1..0"), &s, &[]).is_err());
+        // a file's region is the base; --box entries replace it state by state
+        let b = state_box_over(
+            "--box",
+            Some("q2=0..1"),
+            &s,
+            &[Some((-4.0, 4.0)), Some((-1.0, 1.0))],
+        )
+        .unwrap();
+        assert_eq!(b, vec![(-4.0, 4.0), (0.0, 1.0)]);
+        assert_eq!(
+            state_box_over("--box", None, &s, &[None, Some((-1.0, 1.0))]).unwrap()[0],
+            DEFAULT_INTERVAL
+        );
     }
 
     #[test]

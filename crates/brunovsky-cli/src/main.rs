@@ -33,14 +33,14 @@ struct Cli {
 
 #[derive(clap::Args, Clone, Copy)]
 struct SolverArgs {
-    /// Integrator: ode45 (MATLAB-compatible), dp45, dop853 (high order), rk4 (fixed step).
+    /// Integrator: ode45 (MATLAB-compatible, RelTol 1e-3, AbsTol 1e-6), dp45, dop853 (high order), rk4 (fixed step). Default: dop853 for `simulate`, dp45 for `sweep poles`, ode45 for `rmrc` and `sweep rmrc`; every output records the one used.
     #[arg(long, value_enum)]
     solver: Option<Solver>,
-    /// Relative tolerance (dp45, dop853).
-    #[arg(long, default_value_t = 1e-9, allow_hyphen_values = true)]
+    /// Relative tolerance (dp45, dop853; ode45 keeps MATLAB's 1e-3).
+    #[arg(long, default_value = "1e-9", allow_hyphen_values = true)]
     rtol: f64,
-    /// Absolute tolerance (dp45, dop853).
-    #[arg(long, default_value_t = 1e-12, allow_hyphen_values = true)]
+    /// Absolute tolerance (dp45, dop853; ode45 keeps MATLAB's 1e-6).
+    #[arg(long, default_value = "1e-12", allow_hyphen_values = true)]
     atol: f64,
     /// Fixed step (rk4).
     #[arg(long, default_value_t = 1e-3, allow_hyphen_values = true)]
@@ -67,28 +67,28 @@ enum Command {
     Analyze {
         /// The system file (TOML).
         system: String,
-        /// A candidate linearizing output (else the file's `output`, else the first found).
-        #[arg(long)]
+        /// A candidate linearizing output (else the file's `output`, else the first found); several inputs: `h1;h2`.
+        #[arg(long, allow_hyphen_values = true)]
         output: Option<String>,
-        /// The region: `state=lo..hi` entries, comma-separated; other states span -2..2.
-        #[arg(long = "box")]
+        /// The region: `state=lo..hi` entries, comma-separated; other states take the file's `[region]`, else -2..2.
+        #[arg(long = "box", allow_hyphen_values = true)]
         region_box: Option<String>,
         /// Seeded random sample points of the region (besides its grid).
-        #[arg(long, default_value_t = 64)]
+        #[arg(long, default_value_t = 64, allow_hyphen_values = true)]
         samples: usize,
         /// Seed of the random points.
-        #[arg(long, default_value_t = 1)]
+        #[arg(long, default_value_t = 1, allow_hyphen_values = true)]
         seed: u64,
-        /// Also evaluate M, T, alpha, beta at this state (comma-separated; pi expressions allowed).
-        #[arg(long)]
+        /// Also evaluate M, its rank, T, alpha, beta at this state (comma-separated; pi expressions allowed; on the singular set the undefined ones are null with the reason). Multi-input: M, the decoupling matrix and the ranks.
+        #[arg(long, allow_hyphen_values = true)]
         at: Option<String>,
-        /// Output format.
+        /// Output format: text, json, latex or markdown (several inputs: text, json or markdown).
         #[arg(long, value_enum, default_value_t = Format::Text)]
         format: Format,
     },
     /// Check hand-derived results (a claims file) against the derivation.
     #[command(
-        after_help = "Example:\n  brunovsky check systems/flexible_joint.toml systems/claims/homework_flexible_joint.toml\n\nExit status 0 when every claim holds, 1 when any differs."
+        after_help = "Example:\n  brunovsky check systems/flexible_joint.toml systems/claims/homework_flexible_joint.toml\n\nExit status 0 when every claim holds, 1 when any differs, 2 when a claim is malformed (each malformed claim is reported with its line and column; the others are still checked)."
     )]
     Check {
         /// The system file.
@@ -104,16 +104,16 @@ enum Command {
     },
     /// Equilibria in a box, Jacobians, eigenvalues and Lyapunov verdicts.
     #[command(
-        after_help = "Example:\n  brunovsky linearize systems/pendulum.toml --box \"x1=-4..4,x2=-2..2\" --format json"
+        after_help = "Example:\n  brunovsky linearize systems/pendulum.toml --box \"theta=-4..4,omega=-2..2\" --input -0.5 --format json"
     )]
     Linearize {
         /// The system file.
         system: String,
-        /// The box searched: `state=lo..hi` entries; other states span -2..2.
-        #[arg(long = "box")]
+        /// The box searched: `state=lo..hi` entries; other states take the file's `[region]`, else -2..2.
+        #[arg(long = "box", allow_hyphen_values = true)]
         region_box: Option<String>,
         /// A constant input (one value per input; default 0).
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true)]
         input: Option<String>,
         /// Output format (text or json).
         #[arg(long, value_enum, default_value_t = Format::Text)]
@@ -121,7 +121,7 @@ enum Command {
     },
     /// Simulate the feedback-linearized closed loop beside its linear model.
     #[command(
-        after_help = "Example:\n  brunovsky simulate systems/flexible_joint.toml --x0 pi/6,pi/3,1,2 --poles -1,-2,-3,-4 --t-end 10 --format json"
+        after_help = "Example:\n  brunovsky simulate systems/flexible_joint.toml --x0 -pi/6,pi/3,1,2 --poles -1+2i,-1-2i,-3,-4 --t-end 10 --format json\n\nA run that reaches the singular set of beta stops there with a warning naming the state, the time and the expression; the output keeps the trajectory up to there."
     )]
     Simulate {
         /// The system file.
@@ -129,17 +129,17 @@ enum Command {
         /// Initial state (comma-separated; pi expressions allowed).
         #[arg(long, allow_hyphen_values = true)]
         x0: String,
-        /// Poles of the linear loop (real, one per state).
+        /// Poles of the linear loop, one per state: real (`-1`) or complex-conjugate pairs (`-1+2i,-1-2i`); a pole with real part >= 0 draws a warning.
         #[arg(long, allow_hyphen_values = true)]
         poles: String,
         /// End time (s).
         #[arg(long = "t-end", allow_hyphen_values = true)]
         t_end: f64,
-        /// Output interval (default t_end/1000).
+        /// Output interval (default: t_end/1000).
         #[arg(long = "dt-out", allow_hyphen_values = true)]
         dt_out: Option<f64>,
         /// The linearizing output.
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true)]
         output: Option<String>,
         #[command(flatten)]
         solver: SolverArgs,
@@ -169,7 +169,7 @@ enum Command {
         #[arg(long = "sigma-min", default_value_t = 0.05, allow_hyphen_values = true)]
         sigma_min: f64,
         /// Output times, MATLAB colon `start:step:stop` or a list.
-        #[arg(long, default_value = "0:0.1:20")]
+        #[arg(long, default_value = "0:0.1:20", allow_hyphen_values = true)]
         tspan: String,
         /// Link length l1 (m).
         #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
@@ -217,7 +217,7 @@ enum SweepCommand {
         #[arg(long = "sigma-min", default_value_t = 0.05, allow_hyphen_values = true)]
         sigma_min: f64,
         /// Output times.
-        #[arg(long, default_value = "0:0.1:20")]
+        #[arg(long, default_value = "0:0.1:20", allow_hyphen_values = true)]
         tspan: String,
         /// A run converges when |r_d - r| at the end is below this (m).
         #[arg(long, default_value_t = 1e-3, allow_hyphen_values = true)]
@@ -257,7 +257,7 @@ enum SweepCommand {
         #[arg(long, default_value_t = 0.02, allow_hyphen_values = true)]
         band: f64,
         /// The linearizing output.
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true)]
         output: Option<String>,
         #[command(flatten)]
         common: SweepArgs,
@@ -281,11 +281,11 @@ enum SweepCommand {
 #[derive(clap::Args)]
 struct SweepArgs {
     /// Worker threads (0 = one per core).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, allow_hyphen_values = true)]
     threads: usize,
     /// Run only shard `k/n` (0-based, strided) of the grid, or `auto`: the shard from SLURM_ARRAY_TASK_*,
     /// JOB_COMPLETION_INDEX (with --shards) or AWS_BATCH_JOB_ARRAY_*.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     shard: Option<String>,
     /// The shard count for `--shard auto` where the scheduler does not say it (Kubernetes Indexed Jobs).
     #[arg(long)]
@@ -331,7 +331,19 @@ fn run(cli: Cli) -> Result<(String, u8)> {
             format,
         } => {
             let (results, _) = check::check_claims(&system, &claims, numeric)?;
-            let code = if results.iter().all(|r| r.holds) { 0 } else { 1 };
+            let malformed: Vec<&str> = results.iter().filter_map(|r| r.error.as_deref()).collect();
+            let code = if let Some(first) = malformed.first() {
+                eprintln!(
+                    "brunovsky: {} malformed claim(s), not checked (the others were); first: {}",
+                    malformed.len(),
+                    first.replace('\n', " ")
+                );
+                2
+            } else if results.iter().all(|r| r.holds) {
+                0
+            } else {
+                1
+            };
             (check::render(&results, format)?, code)
         }
         Command::Linearize {
