@@ -1,0 +1,204 @@
+//! Properties of the interval evaluation (`brunovsky_sym::interval`) over random expression
+//! trees, from a fixed proptest seed: 512 cases per property.
+//!
+//! Error model. `Expr::eval` computes in round-to-nearest the same sequence of operations the
+//! interval program encloses (sums and products left to right, integer powers by repeated
+//! squaring as `powi`, half powers by `sqrt`, the same libm calls). Rounding is monotone, so by
+//! induction over the operations the `f64` value at a point `x` of the box lies in the
+//! enclosure computed with outward rounding, and the interval extension is inclusion
+//! isotone. The containment checks are therefore exact (no tolerance).
+
+use std::collections::HashMap;
+
+use brunovsky_sym::{Expr, Interval, IntervalProgram, Symbol};
+use proptest::prelude::*;
+use proptest::test_runner::{Config, RngSeed};
+
+const CASES: u32 = 512;
+
+fn config() -> Config {
+    Config {
+        cases: CASES,
+        rng_seed: RngSeed::Fixed(0x1A7E_16),
+        failure_persistence: None,
+        ..Config::default()
+    }
+}
+
+const NAMES: [&str; 3] = ["x", "y", "z"];
+
+fn syms() -> Vec<Symbol> {
+    NAMES.iter().map(|n| Symbol::new(n)).collect()
+}
+
+/// SplitMix64 for the tree generator (proptest drives the seed and the size).
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+    fn below(&mut self, n: u64) -> u64 {
+        self.next() % n
+    }
+}
+
+fn leaf(r: &mut Rng) -> Expr {
+    match r.below(8) {
+        0..=3 => Expr::sym(NAMES[r.below(3) as usize]),
+        4 | 5 => Expr::int(r.below(9) as i64 - 4),
+        6 => Expr::rational(r.below(11) as i64 - 5, 1 + r.below(4) as i64).unwrap(),
+        _ => Expr::pi(),
+    }
+}
+
+fn tree(r: &mut Rng, ops: usize) -> Expr {
+    if ops == 0 {
+        return leaf(r);
+    }
+    let binary = |r: &mut Rng| {
+        let left = r.below(ops as u64) as usize;
+        (tree(r, left), tree(r, ops - 1 - left))
+    };
+    match r.below(20) {
+        0..=3 => {
+            let (a, b) = binary(r);
+            a + b
+        }
+        4..=5 => {
+            let (a, b) = binary(r);
+            a - b
+        }
+        6..=9 => {
+            let (a, b) = binary(r);
+            a * b
+        }
+        10..=11 => {
+            let (a, b) = binary(r);
+            a.checked_div(&b).unwrap_or(a)
+        }
+        12..=13 => {
+            let a = tree(r, ops - 1);
+            let n = r.below(7) as i64 - 2;
+            a.checked_powi(n).unwrap_or(a)
+        }
+        14 => tree(r, ops - 1).sin(),
+        15 => tree(r, ops - 1).cos(),
+        16 => (tree(r, ops - 1) * Expr::rational(1, 4).unwrap()).exp(),
+        17 => match r.below(3) {
+            0 => tree(r, ops - 1).ln(),
+            1 => tree(r, ops - 1).sqrt(),
+            _ => tree(r, ops - 1).tan(),
+        },
+        18 => tree(r, ops - 1).abs(),
+        _ => -tree(r, ops - 1),
+    }
+}
+
+fn expr() -> impl Strategy<Value = Expr> {
+    (any::<u64>(), 0usize..13).prop_map(|(seed, ops)| tree(&mut Rng(seed), ops))
+}
+
+/// A box inside [-3, 3]^3: a centre and a half-width per axis (some point boxes).
+fn boxed() -> impl Strategy<Value = [(f64, f64); 3]> {
+    let axis = (-3.0f64..3.0, prop_oneof![Just(0.0), 0.0f64..0.5, 0.0f64..3.0])
+        .prop_map(|(c, r)| ((c - r).max(-3.0), (c + r).min(3.0)));
+    [axis.clone(), axis.clone(), axis]
+}
+
+fn program(e: &Expr) -> IntervalProgram {
+    IntervalProgram::new(std::slice::from_ref(e), &syms()).unwrap()
+}
+
+fn intervals(b: &[(f64, f64); 3]) -> Vec<Interval> {
+    b.iter().map(|&(l, u)| Interval::new(l, u).unwrap()).collect()
+}
+
+fn bind(p: &[f64]) -> HashMap<Symbol, f64> {
+    syms().into_iter().zip(p.iter().copied()).collect()
+}
+
+proptest! {
+    #![proptest_config(config())]
+
+    /// Every `f64` value at a point of the box lies in the enclosure; where the enclosure says
+    /// "defined and continuous", the expression evaluates at every sampled point.
+    #[test]
+    fn enclosure_contains_the_f64_value(e in expr(), b in boxed(), ts in proptest::collection::vec([0.0f64..=1.0, 0.0f64..=1.0, 0.0f64..=1.0], 8)) {
+        let enc = program(&e).eval(&intervals(&b))[0];
+        for t in &ts {
+            let x: Vec<f64> = (0..3).map(|i| b[i].0 + t[i] * (b[i].1 - b[i].0)).map(|v| v.clamp(-3.0, 3.0)).collect();
+            let x: Vec<f64> = x.iter().zip(&b).map(|(v, (l, u))| v.clamp(*l, *u)).collect();
+            match e.eval(&bind(&x)) {
+                Ok(v) => prop_assert!(enc.value.contains(v), "{e} at {x:?} = {v} outside {}", enc.value),
+                Err(err) => prop_assert!(
+                    !enc.continuous,
+                    "{e} is flagged continuous on {b:?} but fails at {x:?}: {err}"
+                ),
+            }
+        }
+    }
+
+    /// Inclusion isotonicity: the enclosure over either half of a bisected box lies in the
+    /// enclosure over the box, and a half is never flagged less defined than ... the box is
+    /// flagged continuous only if both halves are.
+    #[test]
+    fn halves_are_enclosed_in_the_whole(e in expr(), b in boxed(), k in 0usize..3) {
+        let p = program(&e);
+        let whole = p.eval(&intervals(&b))[0];
+        let (l, u) = intervals(&b)[k].bisect();
+        for half in [l, u] {
+            let mut bx = intervals(&b);
+            bx[k] = half;
+            let h = p.eval(&bx)[0];
+            prop_assert!(whole.value.lo() <= h.value.lo() && h.value.hi() <= whole.value.hi(),
+                "{e}: half {} not inside whole {}", h.value, whole.value);
+            prop_assert!(!whole.continuous || h.continuous);
+        }
+    }
+
+    /// Widths shrink with the box: around a point `c` where the expression is continuous, boxes
+    /// of half-width 2^-k r give enclosures whose widths do not grow with k (isotonicity) and, at
+    /// k = 40, are at most 2 w_c + 1e-6 (1 + mag F(B_0)), where w_c is the width over the point
+    /// box {c} (the rounding floor): the interval extension of a continuous bounded expression
+    /// is Lipschitz on a bounded box (Moore, Kearfott, Cloud 2009, §6.1), so
+    /// width F(B_k) <= L 2^(1-k) r plus the rounding of the intermediates.
+    #[test]
+    fn widths_shrink_with_the_box(e in expr(), c in [-2.5f64..2.5, -2.5f64..2.5, -2.5f64..2.5], r in 0.01f64..0.5) {
+        let p = program(&e);
+        let bx = |k: i32| -> Vec<Interval> {
+            let h = r * 2f64.powi(-k);
+            c.iter().map(|&ci| Interval::new(ci - h, ci + h).unwrap()).collect()
+        };
+        let e0 = p.eval(&bx(0))[0];
+        prop_assume!(e0.continuous && e0.value.lo().is_finite() && e0.value.hi().is_finite());
+        let mut last = e0.value.width();
+        for k in [5, 10, 20, 30, 40] {
+            let ek = p.eval(&bx(k))[0];
+            prop_assert!(ek.continuous);
+            let w = ek.value.width();
+            prop_assert!(w <= last, "{e}: width rose from {last} to {w} at k = {k}");
+            last = w;
+        }
+        let wc = p.eval(&c.map(Interval::point))[0].value.width();
+        prop_assert!(last <= 2.0 * wc + 1e-6 * (1.0 + e0.value.mag()), "{e}: width {last} at radius 2^-40 r (point box: {wc})");
+    }
+}
+
+#[test]
+fn certified_targets_of_issue_16() {
+    let x = [Symbol::new("x1"), Symbol::new("x2")];
+    let b = [
+        Interval::new(-1.0, 1.0).unwrap(),
+        Interval::new(-1.0, 1.0).unwrap(),
+    ];
+    let one_plus = brunovsky_sym::parse("1 + x1^2").unwrap();
+    let cos = brunovsky_sym::parse("cos(x2)").unwrap();
+    let p = IntervalProgram::new(&[one_plus, cos], &x).unwrap();
+    let out = p.eval(&b);
+    assert!(out[0].certainly_nonzero() && out[0].value.lo() == 1.0);
+    assert!(out[1].certainly_nonzero() && out[1].value.lo() > 0.5403 && out[1].value.lo() <= 1f64.cos());
+}
