@@ -152,11 +152,6 @@ fn mul_up(a: f64, b: f64) -> f64 {
     if a.mul_add(b, -p) > 0.0 { p.next_up() } else { p }
 }
 
-/// `a * b` with `0 * inf = 0` (the product of a zero end and an unbounded end of an interval).
-fn mul0(a: f64, b: f64) -> f64 {
-    if a == 0.0 || b == 0.0 { 0.0 } else { a * b }
-}
-
 impl Interval {
     /// $(-\infty, \infty)$.
     pub const ENTIRE: Interval = Interval {
@@ -377,7 +372,7 @@ impl Interval {
             }
             Interval::raw(acc.lo.max(0.0), acc.hi)
         };
-        if n % 2 == 0 {
+        if n.is_multiple_of(2) {
             let a = pow_pos(self.mig());
             let b = pow_pos(self.mag());
             Interval::raw(a.lo, b.hi)

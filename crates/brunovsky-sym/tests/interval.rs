@@ -19,7 +19,7 @@ const CASES: u32 = 512;
 fn config() -> Config {
     Config {
         cases: CASES,
-        rng_seed: RngSeed::Fixed(0x1A7E_16),
+        rng_seed: RngSeed::Fixed(0x1A7E),
         failure_persistence: None,
         ..Config::default()
     }
