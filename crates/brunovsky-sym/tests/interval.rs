@@ -142,8 +142,8 @@ proptest! {
         }
     }
 
-    /// Inclusion isotonicity: the enclosure over either half of a bisected box lies in the
-    /// enclosure over the box, and a half is never flagged less defined than ... the box is
+    /// Inclusion isotonicity: the enclosure over either half of a bisected box (where the
+    /// expression is defined on the half) lies in the enclosure over the box, and the box is
     /// flagged continuous only if both halves are.
     #[test]
     fn halves_are_enclosed_in_the_whole(e in expr(), b in boxed(), k in 0usize..3) {
@@ -154,18 +154,21 @@ proptest! {
             let mut bx = intervals(&b);
             bx[k] = half;
             let h = p.eval(&bx)[0];
-            prop_assert!(whole.value.lo() <= h.value.lo() && h.value.hi() <= whole.value.hi(),
+            // a half wholly outside the domain gets ENTIRE (an enclosure of the empty set), so
+            // containment is a claim about halves where the expression is defined
+            prop_assert!(!h.continuous || (whole.value.lo() <= h.value.lo() && h.value.hi() <= whole.value.hi()),
                 "{e}: half {} not inside whole {}", h.value, whole.value);
             prop_assert!(!whole.continuous || h.continuous);
         }
     }
 
     /// Widths shrink with the box: around a point `c` where the expression is continuous, boxes
-    /// of half-width 2^-k r give enclosures whose widths do not grow with k (isotonicity) and, at
-    /// k = 40, are at most 2 w_c + 1e-6 (1 + mag F(B_0)), where w_c is the width over the point
-    /// box {c} (the rounding floor): the interval extension of a continuous bounded expression
-    /// is Lipschitz on a bounded box (Moore, Kearfott, Cloud 2009, §6.1), so
-    /// width F(B_k) <= L 2^(1-k) r plus the rounding of the intermediates.
+    /// of half-width 2^-k r give enclosures whose widths do not grow with k (isotonicity) and
+    /// shrink linearly down to the rounding floor: the interval extension of a continuous
+    /// bounded expression is Lipschitz on a bounded box (Moore, Kearfott, Cloud 2009, §6.1), so
+    /// width F(B_k) = L_k 2^(1-k) r + (rounding), with L_k converging as the box shrinks. Going
+    /// from k = 30 to k = 40 divides the first term by 2^10; the check allows 2^8 (L_40 up to 4
+    /// L_30) plus twice the width w_c over the point box {c} (the rounding floor).
     #[test]
     fn widths_shrink_with_the_box(e in expr(), c in [-2.5f64..2.5, -2.5f64..2.5, -2.5f64..2.5], r in 0.01f64..0.5) {
         let p = program(&e);
@@ -176,15 +179,19 @@ proptest! {
         let e0 = p.eval(&bx(0))[0];
         prop_assume!(e0.continuous && e0.value.lo().is_finite() && e0.value.hi().is_finite());
         let mut last = e0.value.width();
+        let mut w30 = last;
         for k in [5, 10, 20, 30, 40] {
             let ek = p.eval(&bx(k))[0];
             prop_assert!(ek.continuous);
             let w = ek.value.width();
             prop_assert!(w <= last, "{e}: width rose from {last} to {w} at k = {k}");
             last = w;
+            if k == 30 {
+                w30 = w;
+            }
         }
         let wc = p.eval(&c.map(Interval::point))[0].value.width();
-        prop_assert!(last <= 2.0 * wc + 1e-6 * (1.0 + e0.value.mag()), "{e}: width {last} at radius 2^-40 r (point box: {wc})");
+        prop_assert!(last <= w30 / 256.0 + 2.0 * wc, "{e}: width {last} at radius 2^-40 r, {w30} at 2^-30 r (point box: {wc})");
     }
 }
 
