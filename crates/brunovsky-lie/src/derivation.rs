@@ -238,7 +238,9 @@ impl Derivation {
                 format!(
                     "singular set excluded on the region: {}{}",
                     lin.singular_set_excluded,
-                    if lin.singular_set_excluded {
+                    if lin.singular_set_excluded && lin.method.label() == "certified" {
+                        " (certified on the box by interval arithmetic)"
+                    } else if lin.singular_set_excluded {
                         " (det M and the distribution's minor are free of the states)"
                     } else if lin.singular_set_found {
                         "; the sample shows it meets the region"

@@ -39,6 +39,7 @@
 //! rests on, the [`Method`] (exact symbolic zero test, or sampled points with
 //! counts and seed) and the points where it fails.
 
+pub mod certify;
 pub mod compiled;
 pub mod controllability;
 pub mod derivation;
@@ -57,6 +58,7 @@ pub mod system;
 pub mod tuple;
 pub mod zero_dynamics;
 
+pub use certify::{BoxCertificate, BoxOptions, SubBox, certify_nonzero};
 pub use compiled::CompiledTuple;
 pub use controllability::{ControllabilityReport, controllability};
 pub use derivation::{Derivation, DerivationSizes};

@@ -22,7 +22,8 @@ pub enum Verdict {
     /// Linearizable on the whole region: both conditions hold generically, and
     /// their singular sets cannot meet the region — $\det M$ and a non-zero
     /// maximal minor of $\Delta$ are free of the states (decided exactly, on the
-    /// expressions). Never given on the evidence of a sample alone.
+    /// expressions) or certified nonzero on the box (interval arithmetic). Never
+    /// given on the evidence of a sample alone.
     Linearizable,
     /// Both conditions hold generically, but $\det M$ (or $\Delta$'s rank witness)
     /// depends on the states, so the region may contain singular points: the
@@ -96,7 +97,9 @@ pub struct LinearizabilityReport {
     pub reasons: Vec<String>,
     /// `true` only when the singular sets of both conditions provably miss the
     /// region ($\det M$ and a non-zero maximal minor of $\Delta$ free of the
-    /// states): the condition for an unconditional [`Verdict::Linearizable`].
+    /// states, or certified nonzero on the box by interval branch and bound —
+    /// then `method` is [`Method::Certified`] or weaker): the condition for an
+    /// unconditional [`Verdict::Linearizable`].
     /// `false` means the verdict rests on the sample: even with no failing point,
     /// $\{\det M = 0\}$ (expression in `det_scan`) may meet the region.
     pub singular_set_excluded: bool,
@@ -134,10 +137,11 @@ impl LinearizabilityReport {
 ///     vec![], Default::default()).unwrap();
 /// let region = Region::cube(2, -1.0, 1.0).unwrap();
 /// let r = check_linearizability(&sys, &region, RankTolerance::default()).unwrap();
-/// // det M = cos x2 depends on the states: no sample point is singular, but the
-/// // singular set is not excluded by a sample, so no unconditional verdict
-/// assert_eq!(r.verdict, Verdict::LinearizableAwayFromSingularSet);
-/// assert!(!r.singular_set_excluded && !r.singular_set_found);
+/// // det M = cos x2 depends on the states; cos x2 >= 0.54 on the box is certified by
+/// // interval arithmetic, so the singular set is excluded
+/// assert_eq!(r.verdict, Verdict::Linearizable);
+/// assert!(r.singular_set_excluded && !r.singular_set_found);
+/// assert_eq!(r.method.label(), "certified");
 /// // on [-2, 2] the sign change of cos x2 locates x2 = +-pi/2
 /// let wide = Region::cube(2, -2.0, 2.0).unwrap();
 /// let r = check_linearizability(&sys, &wide, RankTolerance::default()).unwrap();
@@ -335,9 +339,23 @@ pub fn check_linearizability(
             }
         }
     }
-    let det_free = ctrl.det_bound.as_ref().is_some_and(&state_free) && ctrl.method.is_exact();
-    let dist_excluded = dist_free || witness.as_ref().is_none_or(&state_free);
+    // excluded: free of the states (decided on the expression), or certified nonzero on the box
+    // by interval branch and bound (crate::certify)
+    let det_certified = det_scan.as_ref().is_some_and(SingularSetScan::certified_nonzero);
+    let dist_certified = distribution_scan
+        .as_ref()
+        .is_some_and(SingularSetScan::certified_nonzero);
+    let det_free =
+        (ctrl.det_bound.as_ref().is_some_and(&state_free) && ctrl.method.is_exact()) || det_certified;
+    let dist_excluded = dist_free || witness.as_ref().is_none_or(&state_free) || dist_certified;
     let singular_set_excluded = generic_ok && det_free && dist_excluded;
+    let certified_boxes: usize = det_scan
+        .iter()
+        .chain(&distribution_scan)
+        .filter(|sc| sc.certified_nonzero())
+        .filter_map(|sc| sc.certificate.as_ref().map(|c| c.boxes_examined))
+        .sum();
+    let by_certificate = singular_set_excluded && (det_certified || dist_certified);
     let singular_set_found = !failing.is_empty()
         || det_scan.as_ref().is_some_and(SingularSetScan::meets_region)
         || distribution_scan
@@ -400,7 +418,17 @@ pub fn check_linearizability(
     }
     let points = inv.points;
     let generic_method = ctrl.method.and(inv.method);
-    let method = if verdict == Verdict::NotLinearizable || singular_set_excluded {
+    if by_certificate {
+        reasons.push(
+            "the singular set is certified to miss the region (interval arithmetic with outward rounding on the whole box)"
+                .to_string(),
+        );
+    }
+    let method = if by_certificate && verdict != Verdict::NotLinearizable {
+        generic_method.and(Method::Certified {
+            boxes: certified_boxes,
+        })
+    } else if verdict == Verdict::NotLinearizable || singular_set_excluded {
         generic_method
     } else {
         generic_method.and(ctrl.region.method)

@@ -23,6 +23,13 @@ pub enum Method {
         /// Sum of the error bounds of the tests it rests on (a union bound).
         error_bound: f64,
     },
+    /// Decided by interval arithmetic with outward rounding over the whole box (a branch and
+    /// bound over `boxes` sub-boxes, [`crate::certify`]): a proof for every point of the box,
+    /// resting on the rounding model stated in `brunovsky_sym::interval`.
+    Certified {
+        /// Interval evaluations the certificates spent.
+        boxes: usize,
+    },
     /// Decided on `points` sampled points drawn with `seed`.
     Sampled {
         /// Number of points evaluated.
@@ -33,13 +40,19 @@ pub enum Method {
 }
 
 impl Method {
-    /// Combines two methods: exact only when both are exact; sampled when either is (the
-    /// larger point count when both are); otherwise randomized, with the error bounds added.
+    /// Combines two methods, the weaker one deciding: exact only when both are exact; sampled
+    /// when either is (the larger point count when both are); randomized when either is (the
+    /// error bounds added); certified when both are certified or exact (the boxes added).
     pub fn and(self, other: Method) -> Method {
         match (self, other) {
             (Method::Exact, m) | (m, Method::Exact) => m,
-            (s @ Method::Sampled { .. }, Method::Randomized { .. })
-            | (Method::Randomized { .. }, s @ Method::Sampled { .. }) => s,
+            (s @ Method::Sampled { .. }, Method::Randomized { .. } | Method::Certified { .. })
+            | (Method::Randomized { .. } | Method::Certified { .. }, s @ Method::Sampled { .. }) => s,
+            (r @ Method::Randomized { .. }, Method::Certified { .. })
+            | (Method::Certified { .. }, r @ Method::Randomized { .. }) => r,
+            (Method::Certified { boxes: a }, Method::Certified { boxes: b }) => {
+                Method::Certified { boxes: a + b }
+            }
             (
                 Method::Randomized {
                     points: a,
@@ -63,6 +76,17 @@ impl Method {
         }
     }
 
+    /// The one-word label of the method for JSON and tables: `exact`, `randomized`,
+    /// `certified` or `sampled`.
+    pub fn label(&self) -> &'static str {
+        match self {
+            Method::Exact => "exact",
+            Method::Randomized { .. } => "randomized",
+            Method::Certified { .. } => "certified",
+            Method::Sampled { .. } => "sampled",
+        }
+    }
+
     /// `true` for [`Method::Exact`].
     pub fn is_exact(&self) -> bool {
         matches!(self, Method::Exact)
@@ -83,6 +107,7 @@ impl std::fmt::Display for Method {
                 f,
                 "randomized identity test, exact arithmetic mod p ({points} points, error <= {error_bound:.0e})"
             ),
+            Method::Certified { boxes } => write!(f, "certified (interval arithmetic, {boxes} boxes)"),
             Method::Sampled { points, seed } => write!(f, "sampled ({points} points, seed {seed})"),
         }
     }

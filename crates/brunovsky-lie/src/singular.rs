@@ -18,12 +18,18 @@
 //!   free of the states (a non-zero constant, or a function of the parameters
 //!   only) — decided exactly, on the expression. A state-dependent $s$ without
 //!   a sign change (e.g. $s = x_1^2$, which touches zero without changing
-//!   sign) is *not* excluded: the verdict is then "holds at every sampled point;
-//!   the singular set $\{s = 0\}$ was not excluded".
+//!   sign) is *not* excluded by the sample;
+//! * **a certificate on the box** ([`crate::certify`]): when every parameter has a
+//!   value, interval branch and bound either proves $s \ne 0$ (and $s$ defined) on the
+//!   whole box — then the singular set is excluded, *certified* — or encloses
+//!   $\{s = 0\}$ and the poles of $s$ in sub-boxes down to a width. Only when neither
+//!   the expression nor the certificate decides is the verdict "holds at every
+//!   sampled point; the singular set $\{s = 0\}$ was not excluded".
 
 use brunovsky_sym::{Expr, Symbol};
 
 use crate::LieError;
+use crate::certify::{BoxCertificate, BoxOptions, certify_nonzero};
 use crate::numeric::NumFn;
 use crate::region::Sample;
 
@@ -81,13 +87,28 @@ pub struct SingularSetScan {
     pub minimized: Option<(f64, Vec<f64>)>,
     /// The relative tolerance used for "near".
     pub rtol: f64,
+    /// The interval certificate on the region's box: $s \ne 0$ proved, or $\{s = 0\}$
+    /// enclosed (`None` when $s$ is free of the states, or a parameter's value was drawn
+    /// at random, or the expression cannot be evaluated in intervals).
+    pub certificate: Option<BoxCertificate>,
 }
 
 impl SingularSetScan {
     /// `true` when the sample shows the singular set meets the region (a sign
     /// change, or a sample point at or below the tolerance).
     pub fn meets_region(&self) -> bool {
-        self.sign_change.is_some() || self.near_count > 0 || self.minimized_near().is_some()
+        self.sign_change.is_some()
+            || self.near_count > 0
+            || self.minimized_near().is_some()
+            || self
+                .certificate
+                .as_ref()
+                .is_some_and(|c| c.verified_zero_count > 0)
+    }
+
+    /// `true` when the certificate proves $s \ne 0$ and $s$ defined on the whole box.
+    pub fn certified_nonzero(&self) -> bool {
+        self.certificate.as_ref().is_some_and(|c| c.nonzero)
     }
 
     /// The minimized point when it lies near the singular set (relative value at or below `rtol`).
@@ -148,11 +169,20 @@ impl SingularSetScan {
                 "; {} of {} sample points lie near {{{name} = 0}}",
                 self.near_count, self.points
             ));
+        } else if self.certified_nonzero() {
+            s.push_str(&format!(
+                "; no sign change and no near-zero on the {} sample points",
+                self.points
+            ));
         } else {
             s.push_str(&format!(
                 "; no sign change and no near-zero on the {} sample points, but the singular set {{{name} = 0}} was NOT excluded on the region",
                 self.points
             ));
+        }
+        if let Some(c) = &self.certificate {
+            s.push_str("; ");
+            s.push_str(&c.summary(name));
         }
         if let Some((r, x)) = &self.min_relative {
             s.push_str(&format!(
@@ -186,9 +216,14 @@ pub(crate) fn scan(
         near_count: 0,
         minimized: None,
         rtol,
+        certificate: None,
     };
     if !depends {
         return Ok(out);
+    }
+    if sample.drawn.is_empty() && bounds.len() == states.len() {
+        // an expression the interval evaluator cannot read (a missing value) gets no certificate
+        out.certificate = certify_nonzero(expr, states, &sample.params, bounds, &BoxOptions::default()).ok();
     }
     let mut nf = NumFn::new(std::slice::from_ref(expr), states, &sample.params)?;
     let pts = &sample.points;

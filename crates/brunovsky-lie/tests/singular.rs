@@ -97,30 +97,84 @@ fn khalil_thin_box_around_pi_over_2() {
 }
 
 #[test]
-fn khalil_strip_without_singular_points_is_still_flagged() {
-    // cos x2 > 0 on the box, but a sample cannot prove it: flagged, not excluded
+fn khalil_strip_without_singular_points_is_certified() {
+    // cos x2 >= cos 1.2 = 0.36 on the box: a sample cannot prove it, interval arithmetic does
+    // (issue 16: this was "the singular set was NOT excluded")
     let sys = khalil_bound(1.0);
     let region = Region::new(vec![(-2.0, 2.0), (-1.2, 1.2)]).unwrap();
     let rep = check_linearizability(&sys, &region, tol()).unwrap();
-    assert_eq!(rep.verdict, Verdict::LinearizableAwayFromSingularSet);
-    assert!(!rep.singular_set_excluded && !rep.singular_set_found);
+    assert_eq!(rep.verdict, Verdict::Linearizable);
+    assert!(rep.singular_set_excluded && !rep.singular_set_found);
+    assert_eq!(rep.method.label(), "certified");
     assert!(rep.failing_points.is_empty());
-    let (rel, _) = rep.det_scan.as_ref().unwrap().min_relative.clone().unwrap();
+    let scan = rep.det_scan.as_ref().unwrap();
+    assert!(scan.certified_nonzero());
+    let (rel, _) = scan.min_relative.clone().unwrap();
     assert!(
         rel > 0.3 && rel < 0.4,
         "min |cos x2| / max = cos 1.2 = 0.36: {rel}"
     );
-    // the minimization stops at the box edge, |cos 1.2| = 0.36
-    let (m, _) = rep.det_scan.as_ref().unwrap().minimized.clone().unwrap();
-    assert!(m > 0.3 && m <= rel + 1e-15, "{m}");
     assert!(
-        rep.reasons.iter().any(|r| r.contains("NOT excluded")),
+        rep.reasons.iter().all(|r| !r.contains("NOT excluded"))
+            && rep.reasons.iter().any(|r| r.contains("certified")),
         "{:?}",
         rep.reasons
     );
     let d = Derivation::run(&sys, None, &region).unwrap();
-    assert!(d.to_text().contains("the singular set was not excluded"));
-    assert!(d.to_latex().contains("the singular set was not excluded"));
+    assert!(
+        d.to_text().contains(
+            "singular set excluded on the region: true (certified on the box by interval arithmetic)"
+        )
+    );
+}
+
+#[test]
+fn khalil_singular_set_enclosed_to_1e_9() {
+    // issue 16 target: on x2 in [-2, 2] the set {cos x2 = 0} is x2 = +-pi/2, enclosed in boxes of
+    // width <= 1e-9 that provably contain a zero
+    let sys = khalil_bound(1.0);
+    let region = Region::new(vec![(-2.0, 2.0), (-2.0, 2.0)]).unwrap();
+    let rep = check_linearizability(&sys, &region, tol()).unwrap();
+    let c = rep.det_scan.as_ref().unwrap().certificate.clone().unwrap();
+    assert!(c.complete && !c.nonzero);
+    assert_eq!(c.enclosure_count, 2);
+    assert_eq!(c.verified_zero_count, 2);
+    assert!(c.width <= 1e-9);
+    for b in &c.enclosure {
+        // the box holds +pi/2 or -pi/2 (f64 pi/2 is within 1e-16 of it, far below the width)
+        let (lo, hi) = b.bounds[1];
+        assert!(hi - lo <= 1e-9);
+        assert!(
+            [FRAC_PI_2, -FRAC_PI_2]
+                .iter()
+                .any(|z| lo - 1e-15 <= *z && *z <= hi + 1e-15),
+            "{lo} {hi}"
+        );
+        assert_eq!(b.bounds[0], (-2.0, 2.0), "x1 is free: the box keeps its range");
+    }
+    assert_eq!(rep.verdict, Verdict::LinearizableAwayFromSingularSet);
+}
+
+#[test]
+fn one_plus_square_det_is_certified() {
+    // x1' = x2 + x1^3/3... any system with det M = -(1 + x1^2): x1' = (1 + x1^2) x2 ... built so
+    // that M = [g, ad_f g] has det 1 + x1^2 (up to sign)
+    let sys = ControlAffine::new(
+        "one_plus_square",
+        syms(&["x1", "x2"]),
+        syms(&["u"]),
+        vec![(Expr::one() + s("x1").powi(2)) * s("x2"), Expr::zero()],
+        vec![vec![Expr::zero(), Expr::one()]],
+        vec![],
+        BTreeMap::new(),
+    )
+    .unwrap();
+    let region = Region::new(vec![(-1.0, 1.0), (-1.0, 1.0)]).unwrap();
+    let rep = check_linearizability(&sys, &region, tol()).unwrap();
+    let det = rep.controllability.det_bound.clone().unwrap();
+    assert!(det.depends_on(&Symbol::new("x1")), "{det}");
+    assert_eq!(rep.verdict, Verdict::Linearizable, "{:?}", rep.reasons);
+    assert_eq!(rep.method.label(), "certified");
 }
 
 #[test]
