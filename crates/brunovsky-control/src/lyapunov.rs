@@ -44,7 +44,7 @@
 use std::collections::BTreeMap;
 
 use brunovsky_lie::{ControlAffine, LieError};
-use brunovsky_sym::{Compiled, Expr, Symbol, compile, jacobian};
+use brunovsky_sym::{Compiled, Enclosure, Expr, Interval, IntervalProgram, Symbol, compile, jacobian};
 use nalgebra::{Complex, DMatrix, DVector};
 
 use crate::error::ControlError;
@@ -259,6 +259,9 @@ pub struct Equilibrium {
     pub stability: Stability,
     /// How many Newton starts converged to this point (0 when classified directly).
     pub hits: usize,
+    /// A box around `x` on which Krawczyk's test proved exactly one equilibrium (`None` when
+    /// the test did not succeed, e.g. at a singular Jacobian, or when classified directly).
+    pub certified_in: Option<Vec<(f64, f64)>>,
 }
 
 /// The result of [`find_equilibria`].
@@ -280,9 +283,45 @@ pub struct EquilibriumReport {
     pub outside_box: usize,
     /// Starts where $F$ was not finite (skipped).
     pub non_finite_starts: usize,
+    /// Converged Newton points rejected because $F$ or its Jacobian is not defined and
+    /// continuous on the box $x \pm \rho$, $\rho$ = [`POLE_RADIUS`] $(1 + \|x\|_\infty)$ (a pole
+    /// or a domain boundary next to them: not equilibria; issue 14, the maglev case).
+    pub rejected_near_poles: Vec<Vec<f64>>,
+    /// Continua of equilibria: roots whose Jacobian is rank deficient along directions of
+    /// solutions, grouped (their members are not in `equilibria`).
+    pub families: Vec<EquilibriumFamily>,
     /// The options used.
     pub options: EquilibriumSearch,
 }
+
+/// Radius (relative to $1 + \|x\|_\infty$) of the neighbourhood on which $F$ and its Jacobian must be
+/// defined and continuous (checked in interval arithmetic) for a Newton root to be an
+/// equilibrium, and on which Krawczyk's test certifies it.
+pub const POLE_RADIUS: f64 = 1e-6;
+
+/// A continuum of equilibria found by the search: a manifold of `dimension` through the
+/// `members` (Newton roots on it), detected where $J$ is rank deficient and moving along a null
+/// direction of $J$ by [`FAMILY_STEP`] $(1 + \|x\|)$ and correcting orthogonally to the null
+/// space returns an equilibrium. Members are joined into one family when the straight segment
+/// between them holds equilibria at 3 interior points (residual $\le$ `residual_tol`), so a
+/// curved family may be reported as several.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EquilibriumFamily {
+    /// The dimension of the family (the number of null directions of $J$ along which solutions
+    /// continue).
+    pub dimension: usize,
+    /// The rank of $J$ at the first member.
+    pub jacobian_rank: usize,
+    /// Newton roots on the family, as found.
+    pub members: Vec<Vec<f64>>,
+    /// Orthonormal null directions of $J$ at the first member (the family's tangent space).
+    pub tangent: Vec<Vec<f64>>,
+    /// The smallest box holding the members.
+    pub hull: Vec<(f64, f64)>,
+}
+
+/// The step along a null direction used to detect a continuum (relative to $1 + \|x\|_\infty$).
+pub const FAMILY_STEP: f64 = 1e-2;
 
 /// The closed field $F(x) = f(x) + \sum_j g_j(x)\bar u_j$ and its exact Jacobian,
 /// compiled over `(x, u, params)` with the parameter values fixed.
@@ -449,6 +488,7 @@ fn linearization(n: usize, x: &[f64], fj: &[f64], rtol: f64) -> Result<Equilibri
         zero_tol: rtol * scale,
         stability,
         hits: 0,
+        certified_in: None,
     })
 }
 
@@ -618,11 +658,47 @@ pub fn find_equilibria(
             .find(|o| o.is_ne())
             .unwrap_or(std::cmp::Ordering::Equal)
     });
+    let mut ifield = IntervalField::new(sys, u, "finding equilibria")?;
     let mut equilibria = vec![];
+    let mut rejected_near_poles = vec![];
+    let mut families: Vec<EquilibriumFamily> = vec![];
     for (x, _, hits) in roots {
+        let rho = POLE_RADIUS * (1.0 + inf_norm(&x));
+        let nbhd: Vec<Interval> = x
+            .iter()
+            .map(|&v| Interval::point(v - rho).hull(&Interval::point(v + rho)))
+            .collect();
+        if !ifield.continuous_on(&nbhd) {
+            rejected_near_poles.push(x);
+            continue;
+        }
         let fj = field.eval_fj(&x).to_vec();
         let mut eq = linearization(n, &x, &fj, opts.zero_rtol)?;
         eq.hits = hits;
+        if let Krawczyk::Unique(_) = krawczyk(&mut ifield, &nbhd) {
+            eq.certified_in = Some(nbhd.iter().map(|iv| (iv.lo(), iv.hi())).collect());
+        } else if let Some((rank, tangent)) = continuum_at(&mut field, &eq, opts) {
+            let joined = families.iter_mut().find(|fam| {
+                fam.dimension == tangent.len()
+                    && on_segment(&mut field, &fam.members[0], &x, opts.residual_tol)
+            });
+            match joined {
+                Some(fam) => {
+                    for (h, v) in fam.hull.iter_mut().zip(&x) {
+                        *h = (h.0.min(*v), h.1.max(*v));
+                    }
+                    fam.members.push(x);
+                }
+                None => families.push(EquilibriumFamily {
+                    dimension: tangent.len(),
+                    jacobian_rank: rank,
+                    hull: x.iter().map(|&v| (v, v)).collect(),
+                    members: vec![x],
+                    tangent,
+                }),
+            }
+            continue;
+        }
         equilibria.push(eq);
     }
     Ok(EquilibriumReport {
@@ -634,6 +710,8 @@ pub fn find_equilibria(
         converged,
         outside_box,
         non_finite_starts,
+        rejected_near_poles,
+        families,
         options: opts.clone(),
     })
 }
@@ -788,4 +866,523 @@ pub fn verdict_counts(report: &EquilibriumReport) -> BTreeMap<&'static str, usiz
         *m.entry(k).or_insert(0) += 1;
     }
     m
+}
+
+// ------------------------------------------------------------------------------------------------
+// Certified equilibria: interval Newton (Krawczyk) with bisection
+// ------------------------------------------------------------------------------------------------
+
+/// The closed field $F$ and its Jacobian as an interval program over the states, with the input
+/// and the parameters fixed to point intervals.
+#[derive(Debug, Clone)]
+struct IntervalField {
+    n: usize,
+    prog: IntervalProgram,
+    fixed: Vec<Interval>,
+    ws: Vec<Enclosure>,
+    full: Vec<Interval>,
+}
+
+impl IntervalField {
+    fn new(sys: &ControlAffine, u: &[f64], what: &str) -> Result<Self, ControlError> {
+        let n = sys.n();
+        let (pnames, pvalues) = bound_params(sys, what)?;
+        let field: Vec<Expr> = (0..n)
+            .map(|i| {
+                let mut e = sys.f[i].clone();
+                for (j, gj) in sys.g.iter().enumerate() {
+                    e = e + &gj[i] * Expr::symbol(&sys.inputs[j]);
+                }
+                e
+            })
+            .collect();
+        let jac = jacobian(&field, &sys.states);
+        let mut all = field;
+        all.extend(jac.into_iter().flatten());
+        let mut inputs: Vec<Symbol> = sys.states.clone();
+        inputs.extend(sys.inputs.iter().cloned());
+        inputs.extend(pnames);
+        let prog = IntervalProgram::new(&all, &inputs)?;
+        let fixed: Vec<Interval> = u.iter().chain(&pvalues).map(|&v| Interval::point(v)).collect();
+        let mut full = vec![Interval::point(0.0); n];
+        full.extend(fixed.iter().copied());
+        Ok(Self {
+            n,
+            prog,
+            fixed,
+            ws: vec![],
+            full,
+        })
+    }
+
+    /// Enclosures of `F` (n) and `J` (n*n, row-major) over the box `x`.
+    fn eval(&mut self, x: &[Interval]) -> Vec<Enclosure> {
+        debug_assert_eq!(self.full.len(), self.n + self.fixed.len());
+        self.full[..self.n].copy_from_slice(x);
+        self.prog.eval(&self.full)
+    }
+
+    /// `true` when $F$ and $J$ are defined, continuous and bounded on the box.
+    fn continuous_on(&mut self, x: &[Interval]) -> bool {
+        self.full[..self.n].copy_from_slice(x);
+        self.prog.eval_into(&self.full, &mut self.ws);
+        self.ws.iter().all(|e| e.continuous)
+    }
+}
+
+/// One step of Krawczyk's method on a box.
+enum Krawczyk {
+    /// $K(X) \subset \operatorname{int} X$: exactly one zero of $F$ in $X$, and it lies in $K$.
+    Unique(Vec<Interval>),
+    /// No zero of $F$ in $X$ ($0 \notin F_i(X)$ for some $i$, or $K(X) \cap X = \emptyset$).
+    NoZero,
+    /// Undecided; the zeros in $X$ lie in the box given (`K ∩ X`, or `X` itself).
+    Unknown(Vec<Interval>),
+}
+
+/// Krawczyk's operator (Krawczyk 1969; Moore, Kearfott, Cloud 2009, §8.2):
+/// $$K(X) = c - Y F(c) + (I - Y J(X))(X - c),\quad c = \operatorname{mid} X,\ Y \approx J(c)^{-1}.$$
+/// Every zero of $F$ in $X$ lies in $K(X)$; if $K(X) \subset \operatorname{int} X$ there is
+/// exactly one (it needs $F$ continuously differentiable on $X$: the enclosure's flag).
+fn krawczyk(field: &mut IntervalField, x: &[Interval]) -> Krawczyk {
+    let n = field.n;
+    let fx = field.eval(x);
+    if fx[..n].iter().any(|e| !e.value.contains_zero()) {
+        // the enclosure holds every value where F is defined; points where F is undefined are
+        // not equilibria, so no zero in X
+        return Krawczyk::NoZero;
+    }
+    if !fx.iter().all(|e| e.continuous) {
+        return Krawczyk::Unknown(x.to_vec());
+    }
+    let c: Vec<Interval> = x.iter().map(|iv| Interval::point(iv.mid())).collect();
+    let fc = field.eval(&c);
+    if !fc.iter().all(|e| e.continuous) {
+        return Krawczyk::Unknown(x.to_vec());
+    }
+    let jm = DMatrix::from_fn(n, n, |i, j| fc[n + i * n + j].value.mid());
+    let Some(y) = jm.try_inverse().filter(|y| y.iter().all(|v| v.is_finite())) else {
+        return Krawczyk::Unknown(x.to_vec());
+    };
+    let mut k = Vec::with_capacity(n);
+    for i in 0..n {
+        // c_i - sum_j Y_ij F_j(c)
+        let mut acc = c[i];
+        for j in 0..n {
+            acc = acc.sub(fc[j].value.scale(y[(i, j)]));
+        }
+        // + sum_j (delta_ij - sum_l Y_il J_lj(X)) (X_j - c_j)
+        for j in 0..n {
+            let mut m = Interval::point(if i == j { 1.0 } else { 0.0 });
+            for l in 0..n {
+                m = m.sub(fx[n + l * n + j].value.scale(y[(i, l)]));
+            }
+            acc = acc.add(m.mul(x[j].sub(c[j])));
+        }
+        k.push(acc);
+    }
+    if k.iter().zip(x).all(|(ki, xi)| ki.interior_of(xi)) {
+        return Krawczyk::Unique(k);
+    }
+    let mut meet = Vec::with_capacity(n);
+    for (ki, xi) in k.iter().zip(x) {
+        match ki.intersect(xi) {
+            Some(m) => meet.push(m),
+            None => return Krawczyk::NoZero,
+        }
+    }
+    Krawczyk::Unknown(meet)
+}
+
+/// Limits of [`certify_equilibria`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CertifyOptions {
+    /// Boxes narrower than `min_width` times the box's scale ($1 + \max_i |b_i|$) in every
+    /// coordinate are not bisected further and are reported unresolved (> 0).
+    pub min_width: f64,
+    /// Most boxes examined (Krawczyk steps); the boxes still queued are reported unresolved.
+    pub max_boxes: usize,
+    /// Each box is inflated by this fraction of its widths before the Krawczyk test, so that a
+    /// zero on a face shared by two boxes is certified (in [0, 0.5)).
+    pub inflation: f64,
+    /// A box on which $F$ or $J$ may be undefined (a pole, a domain boundary) is not bisected
+    /// below `pole_width` times the box's scale (>= `min_width`): it is reported
+    /// [`Unresolved::Undefined`], so that a surface of poles does not spend the budget.
+    pub pole_width: f64,
+}
+
+impl Default for CertifyOptions {
+    fn default() -> Self {
+        Self {
+            min_width: 1e-7,
+            max_boxes: 200_000,
+            inflation: 0.01,
+            pole_width: 1e-3,
+        }
+    }
+}
+
+/// An equilibrium certified by Krawczyk's method.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CertifiedEquilibrium {
+    /// A tight box that contains the equilibrium (the last Krawczyk image), state order.
+    pub enclosure: Vec<(f64, f64)>,
+    /// A box on which it is the only equilibrium (the box the test succeeded on).
+    pub unique_in: Vec<(f64, f64)>,
+    /// The midpoint of `enclosure`.
+    pub x: Vec<f64>,
+}
+
+/// Why a box is left unresolved by [`certify_equilibria`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Unresolved {
+    /// $F$ or its Jacobian may be undefined somewhere in the box (a pole, a domain boundary).
+    Undefined,
+    /// Neither excluded nor certified at the minimum width (a singular Jacobian: a multiple
+    /// equilibrium or a continuum).
+    Indeterminate,
+    /// The budget ran out before the box was examined.
+    Budget,
+    /// A certified equilibrium whose enclosure straddles the search box's boundary.
+    OnBoundary,
+}
+
+/// A box of [`CertifiedEquilibria::unresolved`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct UnresolvedBox {
+    /// `[lo, hi]` per state.
+    pub bounds: Vec<(f64, f64)>,
+    /// Why it is unresolved.
+    pub why: Unresolved,
+}
+
+/// The result of [`certify_equilibria`]: every equilibrium in the box certified unique in its
+/// sub-box, and the boxes that could not be decided. When `unresolved` is empty the list is
+/// complete: *no other equilibrium lies in the box*.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CertifiedEquilibria {
+    /// The box searched.
+    pub search_box: SearchBox,
+    /// The certified equilibria, sorted lexicographically by `x`.
+    pub equilibria: Vec<CertifiedEquilibrium>,
+    /// Undecided boxes (at most [`MAX_UNRESOLVED_LISTED`] listed; `unresolved_count` counts all).
+    pub unresolved: Vec<UnresolvedBox>,
+    /// Number of undecided boxes.
+    pub unresolved_count: usize,
+    /// Boxes examined.
+    pub boxes_examined: usize,
+    /// The options used.
+    pub options: CertifyOptions,
+}
+
+impl CertifiedEquilibria {
+    /// `true` when every part of the box was decided: the equilibria listed are all there are.
+    pub fn complete(&self) -> bool {
+        self.unresolved_count == 0
+    }
+}
+
+/// At most this many unresolved boxes are listed.
+pub const MAX_UNRESOLVED_LISTED: usize = 32;
+
+/// All equilibria of $F(x) = f(x) + g(x)\bar u$ in `search_box`, certified (module docs):
+/// boxes are taken from a stack; a box where some $0 \notin F_i(X)$ holds no equilibrium
+/// (points where $F$ is undefined are never equilibria); on a box where $F$ and $J$ are
+/// defined and continuous, Krawczyk's test on the box inflated by `inflation` either proves a
+/// unique equilibrium there, proves there is none, or contracts the box; otherwise the box is
+/// bisected along its widest coordinate relative to the search box, until every width is at
+/// most `min_width` (or `pole_width` where $F$ may be undefined) times the box's scale.
+///
+/// # Errors
+/// [`ControlError::Shape`] for a box or input of the wrong dimension;
+/// [`ControlError::InvalidParameter`] for invalid options or a non-finite input; parameter
+/// errors when `sys` has symbolic parameters.
+///
+/// # Examples
+/// ```
+/// use brunovsky_control::lyapunov::{CertifyOptions, SearchBox, certify_equilibria};
+/// use brunovsky_plants::Pendulum;
+/// let sys = Pendulum::default().control_affine();
+/// let bx = SearchBox::new(vec![(-10.0, 10.0), (-2.0, 2.0)]).unwrap();
+/// let c = certify_equilibria(&sys, &[0.0], &bx, &CertifyOptions::default()).unwrap();
+/// assert_eq!(c.equilibria.len(), 7); // k pi, k = -3..3
+/// assert!(c.complete());
+/// ```
+pub fn certify_equilibria(
+    sys: &ControlAffine,
+    u: &[f64],
+    search_box: &SearchBox,
+    opts: &CertifyOptions,
+) -> Result<CertifiedEquilibria, ControlError> {
+    let n = sys.n();
+    if search_box.dim() != n {
+        return Err(ControlError::Shape {
+            what: "search box".into(),
+            expected: format!("{n} intervals (one per state of `{}`)", sys.name),
+            got: format!("{}", search_box.dim()),
+        });
+    }
+    check_input(sys, u)?;
+    if !(opts.min_width > 0.0 && opts.min_width.is_finite()) {
+        return Err(ControlError::InvalidParameter {
+            name: "min_width".into(),
+            value: opts.min_width,
+            valid: "finite and > 0".into(),
+        });
+    }
+    if !(opts.pole_width >= opts.min_width && opts.pole_width.is_finite()) {
+        return Err(ControlError::InvalidParameter {
+            name: "pole_width".into(),
+            value: opts.pole_width,
+            valid: format!("finite and >= min_width = {}", opts.min_width),
+        });
+    }
+    if !(0.0..0.5).contains(&opts.inflation) {
+        return Err(ControlError::InvalidParameter {
+            name: "inflation".into(),
+            value: opts.inflation,
+            valid: "in [0, 0.5)".into(),
+        });
+    }
+    if opts.max_boxes == 0 {
+        return Err(ControlError::InvalidParameter {
+            name: "max_boxes".into(),
+            value: 0.0,
+            valid: ">= 1".into(),
+        });
+    }
+    let mut field = IntervalField::new(sys, u, "certifying equilibria")?;
+    let outer: Vec<Interval> = search_box
+        .bounds()
+        .iter()
+        .map(|&(l, h)| Interval::point(l).hull(&Interval::point(h)))
+        .collect();
+    let scale = 1.0
+        + search_box
+            .bounds()
+            .iter()
+            .fold(0.0f64, |a, &(l, h)| a.max(l.abs()).max(h.abs()));
+    let min_w = opts.min_width * scale;
+    let pole_w = opts.pole_width * scale;
+    let mut stack = vec![outer.clone()];
+    let mut found: Vec<(Vec<Interval>, Vec<Interval>)> = vec![];
+    let mut unresolved: Vec<(Vec<Interval>, Unresolved)> = vec![];
+    let mut examined = 0usize;
+    while let Some(x) = stack.pop() {
+        if examined >= opts.max_boxes {
+            unresolved.push((x, Unresolved::Budget));
+            continue;
+        }
+        examined += 1;
+        // exclusion on the box itself
+        let fx = field.eval(&x);
+        if fx[..n].iter().any(|e| !e.value.contains_zero()) {
+            continue;
+        }
+        let defined = fx.iter().all(|e| e.continuous);
+        let inflated: Vec<Interval> = x
+            .iter()
+            .map(|iv| {
+                let d = opts.inflation * (iv.hi() - iv.lo()) + f64::EPSILON * (1.0 + iv.mag());
+                Interval::point(iv.lo() - d).hull(&Interval::point(iv.hi() + d))
+            })
+            .collect();
+        match krawczyk(&mut field, &inflated) {
+            Krawczyk::NoZero => continue,
+            Krawczyk::Unique(k) => {
+                let k = tighten(&mut field, k);
+                let inside = k
+                    .iter()
+                    .zip(&outer)
+                    .all(|(a, b)| b.lo() <= a.lo() && a.hi() <= b.hi());
+                let outside = k.iter().zip(&outer).any(|(a, b)| a.intersect(b).is_none());
+                if outside {
+                    continue;
+                }
+                if !inside {
+                    unresolved.push((k, Unresolved::OnBoundary));
+                    continue;
+                }
+                let same = found
+                    .iter()
+                    .any(|(k0, u0)| contains_box(u0, &k) || contains_box(&inflated, k0));
+                if !same {
+                    found.push((k, inflated));
+                }
+                continue;
+            }
+            Krawczyk::Unknown(m) => {
+                // contract when Krawczyk's image is much smaller than the box
+                let m: Vec<Interval> = m
+                    .iter()
+                    .zip(&x)
+                    .map(|(a, b)| a.intersect(b).unwrap_or(*b))
+                    .collect();
+                let shrunk = m
+                    .iter()
+                    .zip(&x)
+                    .all(|(a, b)| a.hi() - a.lo() <= 0.5 * (b.hi() - b.lo()));
+                if shrunk && m.iter().any(|iv| iv.hi() > iv.lo()) {
+                    stack.push(m);
+                    continue;
+                }
+            }
+        }
+        // bisect the coordinate widest relative to the search box (states of different scales)
+        let (k, _) = x
+            .iter()
+            .zip(&outer)
+            .enumerate()
+            .map(|(i, (iv, ov))| {
+                (
+                    i,
+                    (iv.hi() - iv.lo()) / (ov.hi() - ov.lo()).max(f64::MIN_POSITIVE),
+                )
+            })
+            .fold((0, -1.0), |a, b| if b.1 > a.1 { b } else { a });
+        let w = x.iter().map(|iv| iv.hi() - iv.lo()).fold(0.0, f64::max);
+        let (a, b) = x[k].bisect();
+        if w <= min_w || (!defined && w <= pole_w) || a == x[k] || b == x[k] {
+            let why = if defined && field.continuous_on(&x) {
+                Unresolved::Indeterminate
+            } else {
+                Unresolved::Undefined
+            };
+            unresolved.push((x, why));
+            continue;
+        }
+        for half in [b, a] {
+            let mut child = x.clone();
+            child[k] = half;
+            stack.push(child);
+        }
+    }
+    let mut equilibria: Vec<CertifiedEquilibrium> = found
+        .into_iter()
+        .map(|(k, u0)| CertifiedEquilibrium {
+            x: k.iter().map(Interval::mid).collect(),
+            enclosure: k.iter().map(|iv| (iv.lo(), iv.hi())).collect(),
+            unique_in: u0.iter().map(|iv| (iv.lo(), iv.hi())).collect(),
+        })
+        .collect();
+    equilibria.sort_by(|a, b| {
+        a.x.iter()
+            .zip(&b.x)
+            .map(|(p, q)| p.total_cmp(q))
+            .find(|o| o.is_ne())
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+    let unresolved_count = unresolved.len();
+    Ok(CertifiedEquilibria {
+        search_box: search_box.clone(),
+        equilibria,
+        unresolved: unresolved
+            .into_iter()
+            .take(MAX_UNRESOLVED_LISTED)
+            .map(|(b, why)| UnresolvedBox {
+                bounds: b.iter().map(|iv| (iv.lo(), iv.hi())).collect(),
+                why,
+            })
+            .collect(),
+        unresolved_count,
+        boxes_examined: examined,
+        options: *opts,
+    })
+}
+
+/// `true` when box `a` contains box `b`.
+fn contains_box(a: &[Interval], b: &[Interval]) -> bool {
+    a.iter().zip(b).all(|(p, q)| p.lo() <= q.lo() && q.hi() <= p.hi())
+}
+
+/// Iterates Krawczyk on a box that holds a unique zero while it keeps shrinking (at most 30
+/// steps): the enclosure of the zero to about the rounding level.
+fn tighten(field: &mut IntervalField, mut k: Vec<Interval>) -> Vec<Interval> {
+    for _ in 0..30 {
+        let w0: f64 = k.iter().map(|iv| iv.hi() - iv.lo()).fold(0.0, f64::max);
+        match krawczyk(field, &k) {
+            Krawczyk::Unique(k2) | Krawczyk::Unknown(k2) => {
+                let k2: Vec<Interval> = k2
+                    .iter()
+                    .zip(&k)
+                    .map(|(a, b)| a.intersect(b).unwrap_or(*b))
+                    .collect();
+                let w1: f64 = k2.iter().map(|iv| iv.hi() - iv.lo()).fold(0.0, f64::max);
+                k = k2;
+                if w1 >= 0.5 * w0 {
+                    break;
+                }
+            }
+            Krawczyk::NoZero => break,
+        }
+    }
+    k
+}
+
+/// When $J$ at `eq` is rank deficient (singular values below $10^{-8} \sigma_{max}$) and solutions
+/// continue along its null directions: the rank and the null directions along which they do
+/// (see [`EquilibriumFamily`]); `None` for a nonsingular $J$ or an isolated (multiple) root.
+fn continuum_at(
+    field: &mut CompiledField,
+    eq: &Equilibrium,
+    opts: &EquilibriumSearch,
+) -> Option<(usize, Vec<Vec<f64>>)> {
+    let n = eq.x.len();
+    let svd = eq.jacobian.clone().svd(true, true);
+    let v_t = svd.v_t.as_ref()?;
+    let smax = svd.singular_values.max();
+    let mut idx: Vec<usize> = (0..n).collect();
+    idx.sort_by(|&a, &b| svd.singular_values[b].total_cmp(&svd.singular_values[a]));
+    let rank = idx
+        .iter()
+        .filter(|&&i| svd.singular_values[i] > 1e-8 * smax && smax > 0.0)
+        .count();
+    if rank == n {
+        return None;
+    }
+    let range: Vec<DVector<f64>> = idx[..rank].iter().map(|&i| v_t.row(i).transpose()).collect();
+    let null: Vec<DVector<f64>> = idx[rank..].iter().map(|&i| v_t.row(i).transpose()).collect();
+    let delta = FAMILY_STEP * (1.0 + inf_norm(&eq.x));
+    let x0 = DVector::from_column_slice(&eq.x);
+    let mut tangent = vec![];
+    for v in &null {
+        let mut y = &x0 + v * delta;
+        let mut ok = false;
+        for _ in 0..opts.max_iterations {
+            let fj = field.eval_fj(y.as_slice()).to_vec();
+            let f = DVector::from_column_slice(&fj[..n]);
+            if !f.iter().all(|v| v.is_finite()) {
+                break;
+            }
+            if inf_norm(f.as_slice()) <= opts.residual_tol {
+                ok = true;
+                break;
+            }
+            if rank == 0 {
+                break;
+            }
+            // Gauss-Newton in the slice y + W z, W = the range directions
+            let j = DMatrix::from_row_slice(n, n, &fj[n..]);
+            let w = DMatrix::from_columns(&range);
+            let jw = &j * &w;
+            let Ok(z) = jw.svd(true, true).solve(&f, 1e-13 * smax) else {
+                break;
+            };
+            y -= &w * z;
+        }
+        if ok {
+            tangent.push(v.as_slice().to_vec());
+        }
+    }
+    (!tangent.is_empty()).then_some((rank, tangent))
+}
+
+/// `true` when $F$ vanishes (residual $\le$ `tol`) at 3 interior points of the segment `[a, b]`.
+fn on_segment(field: &mut CompiledField, a: &[f64], b: &[f64], tol: f64) -> bool {
+    let mut out = vec![0.0; a.len()];
+    [0.25, 0.5, 0.75].iter().all(|t| {
+        let p: Vec<f64> = a.iter().zip(b).map(|(x, y)| x + t * (y - x)).collect();
+        field.eval_f(&p, &mut out);
+        inf_norm(&out) <= tol
+    })
 }
