@@ -79,6 +79,9 @@ fn reason_text(r: &FailReason) -> String {
             format!("not involutive: rank {rank} rises to {augmented} with the brackets")
         }
         FailReason::SingularDistribution { rank } => format!("the distribution is singular (rank {rank})"),
+        FailReason::Undefined => {
+            "a matrix entry is not finite there (a pole or a domain error of the system)".into()
+        }
     }
 }
 
@@ -205,6 +208,25 @@ fn values_at(d: &Derivation, region: &Region, x: &[f64]) -> Result<Value> {
     Ok(v)
 }
 
+/// The JSON form of an interval certificate on the region's box: `method` is `certified`
+/// when $s \ne 0$ is proved on the whole box, else the enclosure of $\{s = 0\}$ and the poles.
+pub fn certificate_json(c: &brunovsky_lie::BoxCertificate) -> Value {
+    json!({
+        "of": c.expr.to_text(),
+        "nonzero": c.nonzero,
+        "method": "certified",
+        "boxes_examined": c.boxes_examined,
+        "enclosure_count": c.enclosure_count,
+        "verified_zero_count": c.verified_zero_count,
+        "undefined_count": c.undefined_count,
+        "width": c.width,
+        "complete": c.complete,
+        "enclosure": c.enclosure.iter().map(|b| json!({
+            "bounds": b.bounds, "width": b.width, "continuous": b.continuous, "zero_verified": b.zero_verified,
+        })).collect::<Vec<_>>(),
+    })
+}
+
 /// Node counts of the derived quantities (distinct DAG nodes).
 fn sizes_json(z: &brunovsky_lie::DerivationSizes) -> Value {
     json!({"ad_last": z.ad_last, "Lf_n_h": z.lf_n, "T": z.t, "alpha": z.alpha, "beta": z.beta})
@@ -222,7 +244,7 @@ pub fn json_of(d: &Derivation) -> Value {
         .map(|p| json!({ "x": p.x, "reason": reason_text(&p.reason) }))
         .collect();
     let t = d.tuple.as_ref();
-    json!({
+    let mut v = json!({
         "system": d.system.name,
         "states": d.system.states.iter().map(|s| s.name()).collect::<Vec<_>>(),
         "f": exprs_json(&d.system.f),
@@ -276,7 +298,19 @@ pub fn json_of(d: &Derivation) -> Value {
                 "beta": form.results[n + 1].to_text(),
             })
         }),
-    })
+    });
+    // how each verdict was reached (exact | randomized | certified | sampled) and the
+    // interval certificates on the box (added outside the json! above: its recursion limit)
+    let cert = |sc: Option<&brunovsky_lie::SingularSetScan>| {
+        sc.and_then(|sc| sc.certificate.as_ref()).map(certificate_json)
+    };
+    v["method_label"] = json!(lin.method.label());
+    v["singular_set_certificate"] = json!(cert(lin.det_scan.as_ref()));
+    v["distribution_certificate"] = json!(cert(lin.distribution_scan.as_ref()));
+    v["relative_degree_certificate"] = json!(cert(
+        d.relative_degree.as_ref().and_then(|r| r.leading_scan.as_ref())
+    ));
+    v
 }
 
 /// `analyze` of a multi-input system: the controllability matrix and, for the
@@ -311,6 +345,7 @@ fn analyze_mimo(sys: &ControlAffine, o: &AnalyzeOpts<'_>) -> Result<String> {
         "vector_relative_degree": vrd.as_ref().map(|v| v.r.clone()),
         "decoupling_matrix": vrd.as_ref().map(|v| v.decoupling.iter().map(|r| exprs_json(r)).collect::<Vec<_>>()),
         "decoupling_det": vrd.as_ref().and_then(|v| v.det.as_ref().map(|e| e.to_text())),
+        "decoupling_det_certificate": decoupling_certificate(sys, vrd.as_ref(), &region).map(|c| certificate_json(&c)),
         "note": "full-state feedback linearization with one input only; for several inputs brunovsky reports the controllability rank and the vector relative degree of the outputs",
     });
     Ok(match o.format {
@@ -321,6 +356,9 @@ fn analyze_mimo(sys: &ControlAffine, o: &AnalyzeOpts<'_>) -> Result<String> {
                 "controllability rank: {} ({})\n",
                 c.region.generic_rank, c.method
             ));
+            if let Some(c) = decoupling_certificate(sys, vrd.as_ref(), &region) {
+                s.push_str(&format!("{}\n", c.summary("the decoupling determinant")));
+            }
             if let Some(vrd) = &vrd {
                 s.push_str(&format!("vector relative degree: {:?}\n", vrd.r));
                 s.push_str("decoupling matrix:\n");
@@ -338,4 +376,23 @@ fn analyze_mimo(sys: &ControlAffine, o: &AnalyzeOpts<'_>) -> Result<String> {
             s
         }
     })
+}
+
+/// The interval certificate of the decoupling determinant on the region's box (`None` when
+/// there is no determinant, it is free of the states, or a parameter has no value).
+fn decoupling_certificate(
+    sys: &ControlAffine,
+    vrd: Option<&brunovsky_lie::VectorRelativeDegree>,
+    region: &Region,
+) -> Option<brunovsky_lie::BoxCertificate> {
+    let det = vrd?.det.as_ref()?;
+    if sys.states.iter().all(|x| !det.depends_on(x)) {
+        return None;
+    }
+    let params: std::collections::BTreeMap<Symbol, f64> = sys
+        .params
+        .iter()
+        .map(|(p, v)| v.map(|v| (p.clone(), v)))
+        .collect::<Option<_>>()?;
+    brunovsky_lie::certify_nonzero(det, &sys.states, &params, &region.bounds, &Default::default()).ok()
 }

@@ -93,6 +93,11 @@ pub struct RegionRank {
     pub row_scale: Vec<f64>,
     /// The column scales applied before every SVD of the region.
     pub col_scale: Vec<f64>,
+    /// Sample points where an entry of the matrix is not finite (a pole or a domain error of
+    /// the fields there): singular points, not an error (at most [`MAX_LISTED_POINTS`]).
+    pub undefined: Vec<Vec<f64>>,
+    /// How many sample points are undefined (listed or not).
+    pub undefined_count: usize,
 }
 
 /// One bracket of two generators, $[v_i, v_j]$.
@@ -146,6 +151,11 @@ pub struct InvolutivityReport {
     pub points: usize,
     /// Parameter values used for sampling.
     pub params: SampledParams,
+    /// Sample points where an entry of $\Delta$ or a bracket is not finite (a pole or a
+    /// domain error there): singular points, not an error (at most [`MAX_LISTED_POINTS`]).
+    pub undefined: Vec<Vec<f64>>,
+    /// How many sample points are undefined (listed or not).
+    pub undefined_count: usize,
 }
 
 impl Distribution {
@@ -243,14 +253,16 @@ impl Distribution {
         let n = self.states.len();
         let k = self.fields.len();
         let mut nf = NumFn::new(&self.fields.concat(), &self.states, &sample.params)?;
-        let mats: Vec<Vec<Vec<f64>>> = sample
-            .points
-            .iter()
-            .map(|x| eval_columns(&mut nf, x, n, k))
-            .collect();
+        let (mats, pts, undefined) = split_finite(
+            sample
+                .points
+                .iter()
+                .map(|x| (x.clone(), eval_columns(&mut nf, x, n, k))),
+        );
+        let undefined_count = undefined.len();
         let (row_scale, col_scale) = equilibration_scales(&mats);
         let mut ranks = vec![];
-        for (x, rows) in sample.points.iter().zip(&mats) {
+        for (x, rows) in pts.iter().zip(&mats) {
             ranks.push(PointRank {
                 x: x.clone(),
                 info: numeric_rank_scaled(rows, &row_scale, &col_scale, tol).map_err(|e| at_point(e, x))?,
@@ -278,6 +290,8 @@ impl Distribution {
             params: SampledParams::from(&sample),
             row_scale,
             col_scale,
+            undefined: undefined.into_iter().take(MAX_LISTED_POINTS).collect(),
+            undefined_count,
         })
     }
 
@@ -399,14 +413,16 @@ impl Distribution {
         let mut failing_points = vec![];
         let mut singular_points = vec![];
         let mut ranks = vec![];
-        let mats: Vec<Vec<Vec<f64>>> = sample
-            .points
-            .iter()
-            .map(|x| eval_columns(&mut nf, x, n, k + brackets.len()))
-            .collect();
+        let (mats, pts, undefined) = split_finite(
+            sample
+                .points
+                .iter()
+                .map(|x| (x.clone(), eval_columns(&mut nf, x, n, k + brackets.len()))),
+        );
+        let undefined_count = undefined.len();
         // one scaling for Delta and Delta with its brackets (rows shared, columns per field)
         let (row_scale, col_scale) = equilibration_scales(&mats);
-        for (x, rows) in sample.points.iter().zip(&mats) {
+        for (x, rows) in pts.iter().zip(&mats) {
             let d_rows: Vec<Vec<f64>> = rows.iter().map(|r| r[..k].to_vec()).collect();
             let d =
                 numeric_rank_scaled(&d_rows, &row_scale, &col_scale[..k], tol).map_err(|e| at_point(e, x))?;
@@ -459,6 +475,8 @@ impl Distribution {
             singular_count,
             points: sample.points.len(),
             params: SampledParams::from(&sample),
+            undefined: undefined.into_iter().take(MAX_LISTED_POINTS).collect(),
+            undefined_count,
         })
     }
 }
@@ -522,6 +540,22 @@ pub(crate) fn columns_to_rows(cols: &[Vec<Expr>], n: usize) -> Vec<Vec<Expr>> {
     (0..n)
         .map(|i| cols.iter().map(|c| c[i].clone()).collect())
         .collect()
+}
+
+/// Splits evaluated sample matrices into the finite ones (matrices, points) and the points
+/// where some entry is not finite.
+type Split = (Vec<Vec<Vec<f64>>>, Vec<Vec<f64>>, Vec<Vec<f64>>);
+fn split_finite(it: impl Iterator<Item = (Vec<f64>, Vec<Vec<f64>>)>) -> Split {
+    let (mut mats, mut pts, mut bad) = (vec![], vec![], vec![]);
+    for (x, m) in it {
+        if m.iter().flatten().all(|v| v.is_finite()) {
+            mats.push(m);
+            pts.push(x);
+        } else {
+            bad.push(x);
+        }
+    }
+    (mats, pts, bad)
 }
 
 /// Evaluates `k` concatenated columns of length `n` and returns the rows.

@@ -59,6 +59,9 @@ pub enum FailReason {
         /// Rank of $\Delta(x)$.
         rank: usize,
     },
+    /// An entry of $M$, $\Delta$ or a bracket is not finite at the point: a pole or a domain
+    /// error of the system there (a singular point, issue 14).
+    Undefined,
 }
 
 /// A point of the region where the conditions fail.
@@ -177,6 +180,14 @@ pub fn check_linearizability(
     if ctrl.region.generic_rank < n {
         // every point fails; the generic reason says it all
         failing.clear();
+    }
+    for x in ctrl.region.undefined.iter().chain(&inv.undefined) {
+        if !failing.iter().any(|p: &FailingPoint| &p.x == x) {
+            failing.push(FailingPoint {
+                x: x.clone(),
+                reason: FailReason::Undefined,
+            });
+        }
     }
     for p in &inv.failing_points {
         failing.push(FailingPoint {
