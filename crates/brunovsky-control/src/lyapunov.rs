@@ -21,7 +21,15 @@
 //! Equilibria are found by damped Newton's method on $F(x) = 0$ with the same
 //! compiled exact Jacobian, from a deterministic set of starts in the box (a
 //! uniform grid plus SplitMix64 points), and deduplicated with a stated
-//! tolerance.
+//! tolerance. A Newton point next to a pole (where $F$ or $J$ is not defined and
+//! continuous on $x \pm 10^{-6}(1 + \|x\|_\infty)$, checked in interval arithmetic)
+//! is not an equilibrium; each equilibrium is certified by Krawczyk's test where
+//! $J$ is nonsingular; rank-deficient roots along which solutions continue are
+//! reported as one [`EquilibriumFamily`] with its dimension.
+//!
+//! [`certify_equilibria`] finds *all* equilibria in the box with interval Newton
+//! (Krawczyk) and bisection: each certified unique in its sub-box, and either "no
+//! other equilibrium in the box" or the unresolved boxes listed.
 //!
 //! # Examples
 //! The slides' pendulum with friction: equilibria $(k\pi, 0)$, hanging stable,
@@ -1015,7 +1023,7 @@ impl Default for CertifyOptions {
     fn default() -> Self {
         Self {
             min_width: 1e-7,
-            max_boxes: 200_000,
+            max_boxes: 50_000,
             inflation: 0.01,
             pole_width: 1e-3,
         }
