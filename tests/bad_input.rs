@@ -1192,22 +1192,18 @@ fn singular_set_in_region() {
     }
     // the grid has 5 points per edge, all listed
     assert_eq!(report.failing_points.len(), 10);
-    // strictly inside, every sampled point passes; but det M = a cos x2 depends on the
-    // states, so a sample cannot exclude the singular set: no unconditional verdict
+    // strictly inside, every sampled point passes, and cos x2 >= cos 1.5 > 0 on the box is
+    // certified by interval arithmetic (issue 16; a sample alone could not exclude the set)
     let inside = Region::new(vec![(-1.0, 1.0), (-1.5, 1.5)]).unwrap();
     let report = check_linearizability(&sys, &inside, RankTolerance::default()).unwrap();
     assert!(report.failing_points.is_empty(), "{:?}", report.failing_points);
     assert!(
-        !report.singular_set_found && !report.singular_set_excluded,
+        !report.singular_set_found && report.singular_set_excluded,
         "{:?}",
         report.reasons
     );
-    assert_eq!(
-        report.verdict,
-        Verdict::LinearizableAwayFromSingularSet,
-        "{:?}",
-        report.reasons
-    );
+    assert_eq!(report.verdict, Verdict::Linearizable, "{:?}", report.reasons);
+    assert_eq!(report.method.label(), "certified");
 }
 
 fn beta_at_singular_point() {
