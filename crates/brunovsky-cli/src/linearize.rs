@@ -33,6 +33,13 @@ pub fn run(system: &str, region_box: Option<&str>, input: Option<&str>, format: 
     let cert = certify_equilibria(&sys, &u, &search_box, &CertifyOptions::default())?;
     let equilibria = merge(&sys, &u, report.equilibria.clone(), &cert)?;
     let complete = cert.complete();
+    // listed undecided boxes that meet the hull of a family of equilibria found by the search
+    let meets = |b: &[(f64, f64)], h: &[(f64, f64)]| b.iter().zip(h).all(|(x, y)| x.0 <= y.1 && y.0 <= x.1);
+    let on_families = cert
+        .unresolved
+        .iter()
+        .filter(|b| report.families.iter().any(|f| meets(&b.bounds, &f.hull)))
+        .count();
     let method = if complete { "certified" } else { "sampled" };
     let note = if complete {
         format!(
@@ -41,10 +48,18 @@ pub fn run(system: &str, region_box: Option<&str>, input: Option<&str>, format: 
         )
     } else {
         format!(
-            "{} equilibria certified by interval Newton (Krawczyk); {} boxes were not decided ({}), so the list may be incomplete there; the rest come from seeded Newton starts",
+            "{} equilibria certified by interval Newton (Krawczyk); {} boxes were not decided ({}{}), so the list may be incomplete there; the rest come from seeded Newton starts",
             cert.equilibria.len(),
             cert.unresolved_count,
-            unresolved_text(&cert)
+            unresolved_text(&cert),
+            if on_families > 0 {
+                format!(
+                    "; {on_families} of the {} listed meet a continuum of equilibria",
+                    cert.unresolved.len()
+                )
+            } else {
+                String::new()
+            }
         )
     };
     let names: Vec<&str> = sys.states.iter().map(|s| s.name()).collect();
@@ -78,6 +93,7 @@ pub fn run(system: &str, region_box: Option<&str>, input: Option<&str>, format: 
                 "note": note,
                 "boxes_examined": cert.boxes_examined,
                 "unresolved_count": cert.unresolved_count,
+                "unresolved_listed_on_families": on_families,
                 "unresolved": cert.unresolved.iter().map(|b| json!({
                     "bounds": b.bounds, "why": why_text(b.why),
                 })).collect::<Vec<_>>(),

@@ -75,6 +75,13 @@ fn linearize_ball_and_beam_reports_one_family() {
     let fams = v["families"].as_array().unwrap();
     assert_eq!(fams.len(), 1, "{fams:?}");
     assert_eq!(fams[0]["dimension"], 1);
+    // the certification cannot finish on a continuum; the boxes it leaves lie on it
+    assert_eq!(v["complete"], false);
+    let listed = v["unresolved"].as_array().unwrap().len() as u64;
+    assert!(
+        listed > 0 && v["unresolved_listed_on_families"].as_u64() == Some(listed),
+        "{v}"
+    );
 }
 
 #[test]
