@@ -40,6 +40,7 @@
 //! counts and seed) and the points where it fails.
 
 pub mod accessibility;
+pub mod certify;
 pub mod compiled;
 pub mod controllability;
 pub mod derivation;
@@ -59,6 +60,7 @@ pub mod tuple;
 pub mod zero_dynamics;
 
 pub use accessibility::{AccessibilityReport, accessibility};
+pub use certify::{BoxCertificate, BoxOptions, SubBox, certify_nonzero};
 pub use compiled::CompiledTuple;
 pub use controllability::{ControllabilityReport, controllability};
 pub use derivation::{Derivation, DerivationSizes};
