@@ -5,7 +5,9 @@
 use std::collections::HashMap;
 use std::f64::consts::PI;
 
-use brunovsky_control::lyapunov::{EquilibriumSearch, SearchBox, Stability, find_equilibria};
+use brunovsky_control::lyapunov::{
+    CertifyOptions, EquilibriumSearch, SearchBox, Stability, certify_equilibria, find_equilibria,
+};
 use brunovsky_ode::{Dop853, Integrator};
 use brunovsky_plants::{ControlAffinePlant, Pendulum};
 use brunovsky_sym::{Expr, Symbol, jacobian};
@@ -107,6 +109,7 @@ fn build(opts: &Options, s: &mut Section) -> Result<(), BoxError> {
             "eigenvalues",
             "verdict",
             "|f(x_e)|",
+            "found",
         ],
     );
     let fmt_l = |l: &nalgebra::Complex<f64>| {
@@ -129,9 +132,37 @@ fn build(opts: &Options, s: &mut Section) -> Result<(), BoxError> {
             Cell::text(e.eigenvalues.iter().map(fmt_l).collect::<Vec<_>>().join(", ")),
             Cell::text(verdict(e.stability)),
             Cell::sci(e.residual, 2),
+            Cell::text(if e.certified_in.is_some() {
+                "certified (unique in a box)"
+            } else {
+                "sampled (Newton)"
+            }),
         ]);
     }
     s.table(et);
+    // The same box by interval Newton (Krawczyk) with bisection: a certificate that the list
+    // is complete, checked against Newton's list.
+    let cert = certify_equilibria(&sys, &[0.0], &bx, &CertifyOptions::default())?;
+    if cert.equilibria.len() != rep.equilibria.len() {
+        return Err(format!(
+            "Newton found {} equilibria in the box, the interval certificate {}",
+            rep.equilibria.len(),
+            cert.equilibria.len()
+        )
+        .into());
+    }
+    s.prose(&format!(
+        "Certified: interval Newton (Krawczyk's test, outward-rounded interval arithmetic) with bisection \
+         over the same box finds {} equilibria, each proved unique in its own box, and {} \
+         ({} boxes examined).",
+        cert.equilibria.len(),
+        if cert.complete() {
+            "no other equilibrium in the box".to_string()
+        } else {
+            format!("{} boxes it could not decide", cert.unresolved_count)
+        },
+        cert.boxes_examined
+    ));
     let mut vt = Table::published(
         "slides-verdicts",
         "The slides' verdicts at the default parameters",
