@@ -70,4 +70,13 @@ pub enum SymError {
         /// The value of its argument.
         value: f64,
     },
+    /// The native backend could not translate a compiled program (`what` it was doing and the
+    /// code generator's `reason`); the interpreter still evaluates the program.
+    #[error("native code generation failed while {what}: {reason}")]
+    NativeCompile {
+        /// The step that failed.
+        what: String,
+        /// The code generator's message.
+        reason: String,
+    },
 }

@@ -37,7 +37,9 @@ mod simplify;
 pub mod zero;
 
 pub use calculus::{gradient, jacobian};
-pub use compile::{Compiled, Evaluator, compile};
+#[cfg(feature = "jit")]
+pub use compile::NativeProgram;
+pub use compile::{Backend, Compiled, Evaluate, Evaluator, FastProgram, compile};
 pub use error::SymError;
 pub use expr::{Expr, Func, Node, Rational, Symbol};
 pub use letbind::{LetForm, LetOptions, let_bind, text_exceeds, text_or_let};
