@@ -20,6 +20,10 @@
 //! - `rust_dp5_{derived,derived_u,hand}_rtol{1e-06,1e-09}`: one closed loop with `DormandPrince45`
 //!   (standard control), output at every step as `solve_ivp`, with `nfev` and the final state;
 //!   `derived` is `LinearizedLoop` (plant compiled from the system file's expressions too);
+//! - `rust_dp5_composed_rtol{1e-06,1e-09}`: the compiled plant fed with
+//!   `FeedbackLinearizingController::control` (what `LinearizedLoop` was before it became one fused
+//!   native program);
+//! - `rust_jit_compile`: Cranelift code generation of the fused closed-loop program;
 //! - `rust_dp5_fused_rtol{1e-06,1e-09}`: the same loop with `FusedLinearizedLoop` (the regulated
 //!   closed loop `f + g (alpha + beta k^T T)` compiled from the expressions as one program);
 //! - `rust_rhs_{derived,fused,hand}_call`: one right-hand-side evaluation of the closed loop
@@ -39,9 +43,10 @@ use std::fmt::Write as _;
 use std::hint::black_box;
 use std::time::Instant;
 
+use brunovsky::control::feedback::AffineDynamics;
 use brunovsky::lie;
 use brunovsky::ode::Rhs;
-use brunovsky::sym::Expr;
+use brunovsky::sym::{Expr, NativeProgram};
 use fixture::{
     DerivedU, HandFlexJoint, RunStats, T_END, TOLS, X0, compile_u, derive, derived_controller, derived_loop,
     dp5_run, dp5_solve, fused_loop, system,
@@ -229,6 +234,16 @@ fn main() {
         );
         emit("rust_derivation_full", &t, &[]);
     }
+    if want("rust_jit_compile") {
+        // native code generation of the fused closed loop (flexible joint), alone
+        let prog = derived_loop(&sys, &derived_controller(&fl)).program().clone();
+        let t = measure(
+            || drop(black_box(NativeProgram::new(black_box(&prog)).expect("JIT"))),
+            min_sample,
+            reps,
+        );
+        emit("rust_jit_compile", &t, &[("ops", V::N(prog.n_ops() as f64))]);
+    }
     if want("rust_compile_tuple") {
         let t = measure(
             || drop(black_box(fl.compile().expect("compiles"))),
@@ -409,6 +424,36 @@ fn main() {
                 "what",
                 V::S(
                     "brunovsky-control LinearizedLoop: compiled plant + FeedbackLinearizingController".into(),
+                ),
+            ));
+            emit(&name, &t, &extra);
+        }
+        let name = format!("rust_dp5_composed_rtol{label}");
+        if want(&name) {
+            // what `LinearizedLoop` computed before it became one fused program: the compiled plant
+            // (`AffineDynamics`) fed with `FeedbackLinearizingController::control` (`T`, then
+            // `alpha, beta`, on the interpreter)
+            let mut dynamics = AffineDynamics::new(&sys).expect("the plant compiles");
+            let mut rhs = |_t: f64, x: &Vector4<f64>| {
+                let u = ctrl.control(x);
+                let mut out = Vector4::zeros();
+                dynamics.eval(x.as_slice(), &[u], out.as_mut_slice());
+                out
+            };
+            let r = dp5_solve(rtol, atol, &x0, &mut rhs);
+            let t = measure(
+                || {
+                    black_box(dp5_solve(rtol, atol, black_box(&x0), &mut rhs));
+                },
+                min_sample,
+                reps,
+            );
+            let mut extra = run_extra(&r, rtol, atol, "composed");
+            extra.push((
+                "what",
+                V::S(
+                    "compiled plant + FeedbackLinearizingController::control (LinearizedLoop before fusion)"
+                        .into(),
                 ),
             ));
             emit(&name, &t, &extra);

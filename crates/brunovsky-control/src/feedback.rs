@@ -23,23 +23,29 @@
 //! derivation, the compiled evaluators and the simulation agree.
 //!
 //! Evaluation allocates nothing per call: $T$, $\alpha$, $\beta$ come from
-//! [`CompiledTuple`] (compiled once, per-thread scratch), the plant from a
-//! compiled program with its own buffers, and states are fixed-size
-//! [`SVector`]s.
+//! [`CompiledTuple`] (compiled once, per-thread scratch), and states are fixed-size
+//! [`SVector`]s. The closed loop [`LinearizedLoop`] is **one** program per
+//! right-hand side, $\dot x = f(x) + g(x)\,\big(\alpha(x) + \beta(x)\,(k^\top T(x) + w)\big)$
+//! with $w = 0$ (regulation) or $w = y_d^{(n)} - k^\top Y_d$ (tracking), built from the
+//! plant's and the controller's expressions (each with its own parameters folded in) and run
+//! as native code ([`brunovsky_sym::FastProgram`]; the interpreter when brunovsky-sym's `jit`
+//! feature is off): every shared subexpression ($\sin x_2$, $L_f^k h$, …) is computed once per
+//! call instead of once in the plant, in $T$ and in $\alpha, \beta$.
 //!
 //! ## References
 //! - A. Isidori, *Nonlinear Control Systems*, 3rd ed., Springer 1995, §4.2, §4.5.
 //! - H. K. Khalil, *Nonlinear Systems*, 3rd ed., 2002, §13.2–13.4.
 
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
+use std::sync::{Arc, Mutex};
 
 use brunovsky_lie::{CompiledTuple, ControlAffine, FeedbackLinearization, LieError};
 use brunovsky_ode::{Integrator, Rhs, Stats};
-use brunovsky_sym::{Compiled, Expr, compile};
+use brunovsky_sym::{Backend, Compiled, Evaluate, Expr, FastProgram, Symbol, compile, compile_with_lets};
 use nalgebra::{SMatrix, SVector};
 
 use crate::error::ControlError;
-use crate::lyapunov::CompiledField;
+use crate::lyapunov::{CompiledField, bound_params};
 use crate::poles::chain_gains_real;
 
 /// A reference for the output, $y_d(t)$, with its derivatives up to order `N`.
@@ -165,6 +171,99 @@ impl AffineDynamics {
 pub struct FeedbackLinearizingController<const N: usize> {
     tuple: CompiledTuple,
     k: SVector<f64, N>,
+    /// The tuple's expressions with the parameters folded in, for fused closed loops.
+    law: Arc<BoundLaw>,
+    /// The last closed loop compiled for this controller, keyed by the plant's bound field
+    /// (a [`LinearizedLoop::new`] on the same plant reuses its native code).
+    loop_cache: Arc<Mutex<Option<LoopEntry>>>,
+}
+
+/// A compiled closed loop and the plant field it was compiled for.
+type LoopEntry = (Vec<Expr>, FastProgram);
+
+/// $T$, $\alpha$, $\beta$ over the states of the tuple, parameters folded in as constants.
+#[derive(Debug)]
+struct BoundLaw {
+    states: Vec<Symbol>,
+    t: Vec<Expr>,
+    alpha: Expr,
+    beta: Expr,
+}
+
+/// The substitution binding every parameter of `params` to its value.
+///
+/// # Errors
+/// [`LieError::UnboundParameters`] naming the unbound ones (`what` says what needed them);
+/// [`ControlError::InvalidParameter`] for a non-finite value.
+fn param_values(
+    params: &BTreeMap<Symbol, Option<f64>>,
+    what: &str,
+) -> Result<HashMap<Symbol, Expr>, ControlError> {
+    let missing: Vec<String> = params
+        .iter()
+        .filter(|(_, v)| v.is_none())
+        .map(|(p, _)| p.name().to_string())
+        .collect();
+    if !missing.is_empty() {
+        return Err(ControlError::Lie(LieError::UnboundParameters {
+            names: missing,
+            what: what.into(),
+        }));
+    }
+    let mut values = HashMap::new();
+    for (p, v) in params {
+        let v = v.unwrap_or(f64::NAN);
+        let e = Expr::float(v).map_err(|_| ControlError::InvalidParameter {
+            name: p.name().to_string(),
+            value: v,
+            valid: "finite parameter values".into(),
+        })?;
+        values.insert(p.clone(), e);
+    }
+    Ok(values)
+}
+
+impl BoundLaw {
+    fn new(lin: &FeedbackLinearization) -> Result<Self, ControlError> {
+        let values = param_values(&lin.params, "compiling the controller")?;
+        Ok(Self {
+            states: lin.states.clone(),
+            t: lin.t.iter().map(|e| e.subs(&values)).collect(),
+            alpha: lin.alpha.subs(&values),
+            beta: lin.beta.subs(&values),
+        })
+    }
+}
+
+/// $u = \alpha + \beta\,(k^\top T + w)$ symbolically (`w` absent: regulation).
+fn law_expr(
+    t: &[Expr],
+    alpha: &Expr,
+    beta: &Expr,
+    k: &[f64],
+    w: Option<&Expr>,
+) -> Result<Expr, ControlError> {
+    let n = t.len();
+    if k.len() != n {
+        return Err(ControlError::Shape {
+            what: "gain k".into(),
+            expected: format!("{n} entries"),
+            got: format!("{}", k.len()),
+        });
+    }
+    let mut v = Expr::zero();
+    for (i, (ki, ti)) in k.iter().zip(t).enumerate() {
+        let c = Expr::float(*ki).map_err(|_| ControlError::InvalidParameter {
+            name: format!("k[{i}]"),
+            value: *ki,
+            valid: "finite gains".into(),
+        })?;
+        v = v + c * ti;
+    }
+    if let Some(w) = w {
+        v = v + w;
+    }
+    Ok(alpha + &(beta * &v))
 }
 
 impl<const N: usize> FeedbackLinearizingController<N> {
@@ -192,6 +291,8 @@ impl<const N: usize> FeedbackLinearizingController<N> {
         Ok(Self {
             tuple: lin.compile()?,
             k,
+            law: Arc::new(BoundLaw::new(lin)?),
+            loop_cache: Arc::new(Mutex::new(None)),
         })
     }
 
@@ -281,24 +382,7 @@ pub fn closed_loop_system(sys: &ControlAffine, h: &Expr, k: &[f64]) -> Result<Co
 
 /// $f(x) + g(x)\,\big(\alpha(x) + \beta(x)\,k^\top T(x)\big)$ of a derived tuple, symbolically.
 fn closed_loop_field(lin: &FeedbackLinearization, k: &[f64]) -> Result<Vec<Expr>, ControlError> {
-    let n = lin.n();
-    if k.len() != n {
-        return Err(ControlError::Shape {
-            what: "gain k".into(),
-            expected: format!("{n} entries"),
-            got: format!("{}", k.len()),
-        });
-    }
-    let mut v = Expr::zero();
-    for (i, (ki, ti)) in k.iter().zip(&lin.t).enumerate() {
-        let c = Expr::float(*ki).map_err(|_| ControlError::InvalidParameter {
-            name: format!("k[{i}]"),
-            value: *ki,
-            valid: "finite gains".into(),
-        })?;
-        v = v + c * ti;
-    }
-    let u = &lin.alpha + &(&lin.beta * &v);
+    let u = law_expr(&lin.t, &lin.alpha, &lin.beta, k, None)?;
     Ok(lin.f.iter().zip(&lin.g).map(|(fi, gi)| fi + &(gi * &u)).collect())
 }
 
@@ -320,7 +404,7 @@ fn closed_loop_field(lin: &FeedbackLinearization, k: &[f64]) -> Result<Vec<Expr>
 /// ```
 #[derive(Debug, Clone)]
 pub struct FusedLinearizedLoop<const N: usize> {
-    prog: Compiled,
+    prog: FastProgram,
     ws: Vec<f64>,
 }
 
@@ -340,34 +424,13 @@ impl<const N: usize> FusedLinearizedLoop<N> {
                 got: format!("n = {}", lin.n()),
             });
         }
-        let missing: Vec<String> = lin
-            .params
-            .iter()
-            .filter(|(_, v)| v.is_none())
-            .map(|(p, _)| p.name().to_string())
-            .collect();
-        if !missing.is_empty() {
-            return Err(ControlError::Lie(LieError::UnboundParameters {
-                names: missing,
-                what: "compiling the fused closed loop".into(),
-            }));
-        }
-        let mut values = HashMap::new();
-        for (p, v) in &lin.params {
-            let v = v.unwrap_or(f64::NAN);
-            let e = Expr::float(v).map_err(|_| ControlError::InvalidParameter {
-                name: p.name().to_string(),
-                value: v,
-                valid: "finite parameter values".into(),
-            })?;
-            values.insert(p.clone(), e);
-        }
+        let values = param_values(&lin.params, "compiling the fused closed loop")?;
         let field: Vec<Expr> = closed_loop_field(lin, k.as_slice())?
             .iter()
             .map(|e| e.subs(&values))
             .collect();
-        let prog = compile(&field, &lin.states)?;
-        let ws = vec![0.0; prog.workspace_len()];
+        let prog = FastProgram::new(compile(&field, &lin.states)?);
+        let ws = vec![0.0; prog.scratch_len()];
         Ok(Self { prog, ws })
     }
 
@@ -391,7 +454,12 @@ impl<const N: usize> FusedLinearizedLoop<N> {
 
     /// The compiled program ($N$ inputs $x$, $N$ outputs $\dot x$).
     pub fn program(&self) -> &Compiled {
-        &self.prog
+        self.prog.program()
+    }
+
+    /// The backend the program runs on.
+    pub fn backend(&self) -> Backend {
+        self.prog.backend()
     }
 }
 
@@ -423,10 +491,106 @@ pub(crate) fn single_input_plant<const N: usize>(
 
 /// The closed loop $\dot x = f(x) + g(x)\,u(t, x)$ with the feedback-linearizing
 /// controller, as a brunovsky-ode right-hand side (no allocation per call).
+///
+/// The right-hand side is one compiled program over $(x, w)$,
+/// $$u = \alpha(x) + \beta(x)\,(k^\top T(x) + w), \qquad \dot x = f(x) + g(x)\,u,$$
+/// ($u$ a value of the program, not substituted into $g u$, so nothing cancels where the
+/// controller's $u$ is infinite; [`brunovsky_sym::compile_with_lets`]) with $w = 0$ (regulation) or $w = y_d^{(N)}(t) - k^\top Y_d(t)$ (tracking): the same
+/// field as the plant fed with [`FeedbackLinearizingController::control`] /
+/// [`FeedbackLinearizingController::tracking_control`], up to rounding (the fused program
+/// shares subexpressions and sums in another order), run as native code when available
+/// ([`LinearizedLoop::backend`]). The plant `sys` may differ from the system the controller was
+/// derived from (model mismatch): its own parameters are folded into $f, g$, the controller's
+/// into $T, \alpha, \beta$, and the $i$-th state of the controller is the $i$-th state of `sys`.
+///
+/// # Examples
+/// ```
+/// use brunovsky_control::feedback::{FeedbackLinearizingController, LinearizedLoop};
+/// use brunovsky_ode::Rhs;
+/// use brunovsky_plants::FlexibleJoint;
+/// let sys = FlexibleJoint::default().control_affine();
+/// let ctrl = FeedbackLinearizingController::<4>::with_poles(&sys, &sys.outputs[0], &[-1.0, -2.0, -3.0, -4.0]).unwrap();
+/// let mut lp = LinearizedLoop::new(&sys, &ctrl, None).unwrap();
+/// let x = nalgebra::Vector4::new(0.1, 0.2, 0.3, 0.4);
+/// let dx = lp.eval(0.0, &x);
+/// assert_eq!(dx[0], 0.3); // x1' = x3
+/// ```
 pub struct LinearizedLoop<'a, const N: usize> {
-    plant: AffineDynamics,
+    prog: FastProgram,
+    /// $(x, w)$
+    args: Vec<f64>,
+    scratch: Vec<f64>,
     ctrl: &'a FeedbackLinearizingController<N>,
     reference: Option<&'a dyn OutputReference<N>>,
+}
+
+/// The input symbol $w$ of the fused loop (a name no parsed system can use).
+fn reference_symbol() -> Symbol {
+    Symbol::new("w#reference")
+}
+
+/// The fused closed-loop program of `sys` under `ctrl` over $(x, w)$ (module docs), cached in
+/// the controller per plant.
+fn fused_loop_program<const N: usize>(
+    sys: &ControlAffine,
+    ctrl: &FeedbackLinearizingController<N>,
+) -> Result<FastProgram, ControlError> {
+    if sys.n() != N || sys.m() != 1 {
+        return Err(ControlError::Shape {
+            what: format!("system `{}`", sys.name),
+            expected: format!("{N} states and 1 input"),
+            got: format!("{} states and {} inputs", sys.n(), sys.m()),
+        });
+    }
+    let (names, values) = bound_params(sys, "simulating the plant")?;
+    let mut plant_values = HashMap::new();
+    for (p, v) in names.iter().zip(values) {
+        let e = Expr::float(v).map_err(|_| ControlError::InvalidParameter {
+            name: p.name().to_string(),
+            value: v,
+            valid: "finite parameter values".into(),
+        })?;
+        plant_values.insert(p.clone(), e);
+    }
+    let mut key: Vec<Expr> = sys.f.iter().map(|e| e.subs(&plant_values)).collect();
+    key.extend(sys.g[0].iter().map(|e| e.subs(&plant_values)));
+    key.extend(sys.states.iter().map(Expr::symbol));
+    let mut cache = ctrl.loop_cache.lock().unwrap_or_else(|p| p.into_inner());
+    if let Some((k, prog)) = cache.as_ref()
+        && *k == key
+    {
+        return Ok(prog.clone());
+    }
+    let law = &ctrl.law;
+    // the controller's states are the plant's, position by position
+    let rename: HashMap<Symbol, Expr> = law
+        .states
+        .iter()
+        .zip(&sys.states)
+        .filter(|(a, b)| a != b)
+        .map(|(a, b)| (a.clone(), Expr::symbol(b)))
+        .collect();
+    let re = |e: &Expr| {
+        if rename.is_empty() {
+            e.clone()
+        } else {
+            e.subs(&rename)
+        }
+    };
+    let t: Vec<Expr> = law.t.iter().map(re).collect();
+    let w = Expr::symbol(&reference_symbol());
+    let u = law_expr(&t, &re(&law.alpha), &re(&law.beta), ctrl.k.as_slice(), Some(&w))?;
+    // u is a let, not substituted: g u must not simplify (x1 * (1/x1) v is not v where the
+    // controller's u is infinite), only share subexpressions with f and g
+    let u_sym = Symbol::new("u#control");
+    let field: Vec<Expr> = (0..N)
+        .map(|i| &key[i] + &(&key[N + i] * Expr::symbol(&u_sym)))
+        .collect();
+    let mut inputs = sys.states.clone();
+    inputs.push(reference_symbol());
+    let prog = FastProgram::new(compile_with_lets(&[(u_sym, u)], &field, &inputs)?);
+    *cache = Some((key, prog.clone()));
+    Ok(prog)
 }
 
 impl<'a, const N: usize> LinearizedLoop<'a, N> {
@@ -441,14 +605,17 @@ impl<'a, const N: usize> LinearizedLoop<'a, N> {
         ctrl: &'a FeedbackLinearizingController<N>,
         reference: Option<&'a dyn OutputReference<N>>,
     ) -> Result<Self, ControlError> {
+        let prog = fused_loop_program(sys, ctrl)?;
         Ok(Self {
-            plant: single_input_plant::<N>(sys)?,
+            args: vec![0.0; N + 1],
+            scratch: vec![0.0; prog.scratch_len()],
+            prog,
             ctrl,
             reference,
         })
     }
 
-    /// The control applied at `(t, x)`.
+    /// The control applied at `(t, x)` (by the controller's own compiled tuple).
     pub fn control(&self, t: f64, x: &SVector<f64, N>) -> f64 {
         match self.reference {
             None => self.ctrl.control(x),
@@ -458,13 +625,30 @@ impl<'a, const N: usize> LinearizedLoop<'a, N> {
             }
         }
     }
+
+    /// The fused program ($N + 1$ inputs $(x, w)$, $N$ outputs $\dot x$).
+    pub fn program(&self) -> &Compiled {
+        self.prog.program()
+    }
+
+    /// The backend the fused program runs on.
+    pub fn backend(&self) -> Backend {
+        self.prog.backend()
+    }
 }
 
 impl<const N: usize> Rhs<N> for LinearizedLoop<'_, N> {
     fn eval(&mut self, t: f64, x: &SVector<f64, N>) -> SVector<f64, N> {
-        let u = self.control(t, x);
+        self.args[..N].copy_from_slice(x.as_slice());
+        self.args[N] = match self.reference {
+            None => 0.0,
+            Some(r) => {
+                let (yd, ydn) = r.eval(t);
+                ydn - self.ctrl.k.dot(&yd)
+            }
+        };
         let mut out = SVector::<f64, N>::zeros();
-        self.plant.eval(x.as_slice(), &[u], out.as_mut_slice());
+        self.prog.eval(&self.args, &mut self.scratch, out.as_mut_slice());
         out
     }
 }

@@ -39,7 +39,7 @@ pub mod zero;
 pub use calculus::{gradient, jacobian};
 #[cfg(feature = "jit")]
 pub use compile::NativeProgram;
-pub use compile::{Backend, Compiled, Evaluate, Evaluator, FastProgram, compile};
+pub use compile::{Backend, Compiled, Evaluate, Evaluator, FastProgram, compile, compile_with_lets};
 pub use error::SymError;
 pub use expr::{Expr, Func, Node, Rational, Symbol};
 pub use letbind::{LetForm, LetOptions, let_bind, text_exceeds, text_or_let};

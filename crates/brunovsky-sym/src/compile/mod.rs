@@ -220,19 +220,57 @@ pub trait Evaluate {
 /// Every free symbol of `exprs` must be listed in `inputs`, else [`SymError::UnboundSymbol`].
 /// Inputs that no expression uses are allowed.
 pub fn compile(exprs: &[Expr], inputs: &[Symbol]) -> Result<Compiled, SymError> {
+    compile_with_lets(&[], exprs, inputs)
+}
+
+/// [`compile()`] with intermediate values: each `(s, e)` of `lets` computes `e` once (over the
+/// inputs and the earlier lets) and binds `s` to that value, and `exprs` use `s` as an opaque
+/// input. Nothing simplifies through a let: `x * s` with `s := 1/x` stays a product of `x` and the
+/// value of `s` (`0 * inf = NaN` at `x = 0`, as when the two are evaluated apart), while common
+/// subexpressions of the lets and of `exprs` are still computed once.
+///
+/// # Errors
+/// [`SymError::UnboundSymbol`] for a free symbol that is neither an input nor an earlier let.
+///
+/// # Examples
+/// ```
+/// use brunovsky_sym::{compile_with_lets, parse, Symbol};
+/// let (x, s) = (Symbol::new("x"), Symbol::new("s"));
+/// let c = compile_with_lets(&[(s, parse("1/x").unwrap())], &[parse("x*s").unwrap()], &[x]).unwrap();
+/// let mut ev = c.evaluator();
+/// let mut y = [0.0];
+/// ev.eval(&[0.0], &mut y);
+/// assert!(y[0].is_nan()); // 0 * inf, not the cancelled 1
+/// ```
+pub fn compile_with_lets(
+    lets: &[(Symbol, Expr)],
+    exprs: &[Expr],
+    inputs: &[Symbol],
+) -> Result<Compiled, SymError> {
     let mut b = lower::Builder::new();
     for s in inputs {
         let r = b.fresh();
         b.regs.entry(Expr::symbol(s)).or_insert(r);
     }
-    for e in exprs {
+    let mut bound: Vec<Symbol> = inputs.to_vec();
+    let check = |e: &Expr, bound: &[Symbol]| -> Result<(), SymError> {
         for s in e.free_symbols() {
-            if !inputs.contains(&s) {
+            if !bound.contains(&s) {
                 return Err(SymError::UnboundSymbol {
                     name: s.name().to_string(),
                 });
             }
         }
+        Ok(())
+    };
+    for (s, e) in lets {
+        check(e, &bound)?;
+        let r = b.reg(e);
+        b.regs.insert(Expr::symbol(s), r);
+        bound.push(s.clone());
+    }
+    for e in exprs {
+        check(e, &bound)?;
     }
     let mut outputs = Vec::with_capacity(exprs.len());
     for e in exprs {
