@@ -20,6 +20,7 @@
 //!   the same IEEE operations in the same order, and calls the same Rust `f64` functions for
 //!   `sin`, `cos`, `tan`, `exp`, `ln`, `powf`, `sin_cos`, so its results equal the
 //!   interpreter's bit for bit;
+//! - [`Compiled::to_c`] prints the same instructions as one C99 function (`c.rs`);
 //! - [`FastProgram`] is the program on the fastest backend available (native when the feature
 //!   is on and the host is supported, else the interpreter).
 //!
@@ -39,6 +40,7 @@
 use crate::SymError;
 use crate::expr::{Expr, Symbol};
 
+mod c;
 mod interp;
 #[cfg(feature = "jit")]
 mod jit;
