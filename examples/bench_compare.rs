@@ -19,7 +19,7 @@
 //!   the same `u` compiled as one program, `hand` the closed form written out;
 //! - `rust_dp5_{derived,derived_u,hand}_rtol{1e-06,1e-09}`: one closed loop with `DormandPrince45`
 //!   (standard control), output at every step as `solve_ivp`, with `nfev` and the final state;
-//!   `derived` is `LinearizedLoop` (plant compiled from the system file's expressions too);
+//!   `derived` is `LinearizedLoop` (plant and controller fused into one native program);
 //! - `rust_dp5_composed_rtol{1e-06,1e-09}`: the compiled plant fed with
 //!   `FeedbackLinearizingController::control` (what `LinearizedLoop` was before it became one fused
 //!   native program);
@@ -346,7 +346,7 @@ fn main() {
             &t,
             &[(
                 "what",
-                V::S("LinearizedLoop::eval (plant, T, then alpha, beta)".into()),
+                V::S("LinearizedLoop::eval (plant and controller fused into one native program)".into()),
             )],
         );
         let mut t = measure(
@@ -423,7 +423,7 @@ fn main() {
             extra.push((
                 "what",
                 V::S(
-                    "brunovsky-control LinearizedLoop: compiled plant + FeedbackLinearizingController".into(),
+                    "brunovsky-control LinearizedLoop: plant + FeedbackLinearizingController fused into one native program".into(),
                 ),
             ));
             emit(&name, &t, &extra);

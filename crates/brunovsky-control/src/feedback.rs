@@ -36,6 +36,7 @@
 //! - A. Isidori, *Nonlinear Control Systems*, 3rd ed., Springer 1995, §4.2, §4.5.
 //! - H. K. Khalil, *Nonlinear Systems*, 3rd ed., 2002, §13.2–13.4.
 
+use std::cell::RefCell;
 use std::collections::{BTreeMap, HashMap};
 use std::sync::{Arc, Mutex};
 
@@ -47,6 +48,12 @@ use nalgebra::{SMatrix, SVector};
 use crate::error::ControlError;
 use crate::lyapunov::{CompiledField, bound_params};
 use crate::poles::chain_gains_real;
+
+thread_local! {
+    /// Arguments and scratch of [`FeedbackLinearizingController::control`] (per thread, so the
+    /// controller is `Sync` and its calls take `&self`).
+    static U_SCRATCH: RefCell<Vec<f64>> = const { RefCell::new(Vec::new()) };
+}
 
 /// A reference for the output, $y_d(t)$, with its derivatives up to order `N`.
 pub trait OutputReference<const N: usize> {
@@ -173,6 +180,8 @@ pub struct FeedbackLinearizingController<const N: usize> {
     k: SVector<f64, N>,
     /// The tuple's expressions with the parameters folded in, for fused closed loops.
     law: Arc<BoundLaw>,
+    /// $u = \alpha + \beta\,(k^\top T + w)$ over $(x, w)$ as one program.
+    u_prog: FastProgram,
     /// The last closed loop compiled for this controller, keyed by the plant's bound field
     /// (a [`LinearizedLoop::new`] on the same plant reuses its native code).
     loop_cache: Arc<Mutex<Option<LoopEntry>>>,
@@ -288,10 +297,23 @@ impl<const N: usize> FeedbackLinearizingController<N> {
                 valid: "finite gains".into(),
             });
         }
+        let law = BoundLaw::new(lin)?;
+        let w = reference_symbol();
+        let u = law_expr(
+            &law.t,
+            &law.alpha,
+            &law.beta,
+            k.as_slice(),
+            Some(&Expr::symbol(&w)),
+        )?;
+        let mut inputs = law.states.clone();
+        inputs.push(w);
+        let u_prog = FastProgram::new(compile(&[u], &inputs)?);
         Ok(Self {
             tuple: lin.compile()?,
             k,
-            law: Arc::new(BoundLaw::new(lin)?),
+            law: Arc::new(law),
+            u_prog,
             loop_cache: Arc::new(Mutex::new(None)),
         })
     }
@@ -331,16 +353,35 @@ impl<const N: usize> FeedbackLinearizingController<N> {
         z
     }
 
-    /// Regulation: $u = \alpha(x) + \beta(x)\,k^\top T(x)$.
-    pub fn control(&self, x: &SVector<f64, N>) -> f64 {
-        let z = self.transform(x);
-        self.tuple.control(x.as_slice(), self.k.dot(&z))
+    /// $u = \alpha(x) + \beta(x)\,(k^\top T(x) + w)$ by the one-program law (per-thread
+    /// buffers, grown once per thread: no allocation per call).
+    fn law_at(&self, x: &SVector<f64, N>, w: f64) -> f64 {
+        U_SCRATCH.with(|s| {
+            let mut s = s.borrow_mut();
+            let len = self.u_prog.scratch_len();
+            if s.len() < len + N + 1 {
+                s.resize(len + N + 1, 0.0);
+            }
+            let (args, scratch) = s.split_at_mut(N + 1);
+            args[..N].copy_from_slice(x.as_slice());
+            args[N] = w;
+            let mut u = [0.0];
+            self.u_prog.eval(args, &mut scratch[..len], &mut u);
+            u[0]
+        })
     }
 
-    /// Tracking: $u = \alpha(x) + \beta(x)\,\big(y_d^{(N)} + k^\top (T(x) - Y_d)\big)$.
+    /// Regulation: $u = \alpha(x) + \beta(x)\,k^\top T(x)$, evaluated as one compiled
+    /// program (native code when available).
+    pub fn control(&self, x: &SVector<f64, N>) -> f64 {
+        self.law_at(x, 0.0)
+    }
+
+    /// Tracking: $u = \alpha(x) + \beta(x)\,\big(y_d^{(N)} + k^\top (T(x) - Y_d)\big)$,
+    /// evaluated as $\alpha + \beta\,(k^\top T(x) + w)$ with $w = y_d^{(N)} - k^\top Y_d$ by
+    /// one compiled program.
     pub fn tracking_control(&self, x: &SVector<f64, N>, y_d: &SVector<f64, N>, y_d_n: f64) -> f64 {
-        let z = self.transform(x);
-        self.tuple.control(x.as_slice(), y_d_n + self.k.dot(&(z - y_d)))
+        self.law_at(x, y_d_n - self.k.dot(y_d))
     }
 
     /// The closed-loop matrix $A_c + B_c k^\top$ (companion form, last row $k^\top$).
@@ -615,7 +656,8 @@ impl<'a, const N: usize> LinearizedLoop<'a, N> {
         })
     }
 
-    /// The control applied at `(t, x)` (by the controller's own compiled tuple).
+    /// The control applied at `(t, x)` ([`FeedbackLinearizingController::control`] or
+    /// [`FeedbackLinearizingController::tracking_control`]).
     pub fn control(&self, t: f64, x: &SVector<f64, N>) -> f64 {
         match self.reference {
             None => self.ctrl.control(x),

@@ -160,6 +160,25 @@ fn fused_loop_matches_generic_loop_and_does_not_allocate() {
     for _ in 0..200 {
         let x = Vector4::from_fn(|_, _| r.uniform(-2.0, 2.0));
         let t = r.uniform(0.0, 10.0);
+        // the controller's one-program u against its compiled tuple (T, then alpha, beta);
+        // the same error model as above
+        let mut z = Vector4::zeros();
+        ctrl.tuple().t(x.as_slice(), z.as_mut_slice());
+        let want = ctrl.tuple().control(x.as_slice(), ctrl.gains().dot(&z));
+        let got = ctrl.control(&x);
+        assert!(
+            (want - got).abs() <= 1e-12 * (1.0 + want.abs()),
+            "u at {x:?}: {want} vs {got}"
+        );
+        let (y, yn) = <SineOutput as OutputReference<4>>::eval(&yd, t);
+        let want = ctrl
+            .tuple()
+            .control(x.as_slice(), yn + ctrl.gains().dot(&(z - y)));
+        let got = ctrl.tracking_control(&x, &y, yn);
+        assert!(
+            (want - got).abs() <= 1e-12 * (1.0 + want.abs()),
+            "tracking u at {x:?}: {want} vs {got}"
+        );
         let want = composed(&mut plant, &ctrl, Some(&yd), t, &x);
         let got = tracking.eval(t, &x);
         assert!(
