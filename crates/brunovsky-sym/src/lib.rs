@@ -38,7 +38,9 @@ mod simplify;
 pub mod zero;
 
 pub use calculus::{DIFF_MEMO_MAX_ENTRIES, clear_diff_memo, gradient, jacobian};
-pub use compile::{Compiled, Evaluator, compile};
+#[cfg(feature = "jit")]
+pub use compile::NativeProgram;
+pub use compile::{Backend, Compiled, Evaluate, Evaluator, FastProgram, compile, compile_with_lets};
 pub use error::SymError;
 pub use expr::{Expr, Func, Node, Rational, Symbol};
 pub use interval::{Enclosure, Interval, IntervalProgram};
