@@ -28,7 +28,7 @@ pub const T_END: f64 = 10.0;
 /// The two tolerance pairs `(rtol, atol)` and the labels the Python side uses for them.
 pub const TOLS: [(f64, f64, &str); 2] = [(1e-6, 1e-9, "1e-06"), (1e-9, 1e-12, "1e-09")];
 
-/// The flexible joint's parameters (defaults of DESIGN.md / seed 000) and the hand-written loop.
+/// The flexible joint's parameters (the defaults of `FlexibleJointParams`) and the hand-written loop.
 #[derive(Clone, Copy, Debug)]
 pub struct HandFlexJoint {
     /// Actuator inertia.

@@ -1,7 +1,7 @@
 //! Pole placement: the chain of integrators in closed form, and Ackermann's
 //! formula for a general single-input pair `(A, b)`.
 //!
-//! ## Sign convention (fixed by the project's DESIGN.md)
+//! ## Sign convention (fixed project-wide, see `ARCHITECTURE.md`)
 //!
 //! The control is `u = k^T x` (plus sign), so the closed loop is
 //! `x' = (A + b k^T) x`. For the chain of integrators

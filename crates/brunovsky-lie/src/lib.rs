@@ -7,7 +7,7 @@
 //! degree (SISO and vector), the tuple $(T, \alpha, \beta)$ with the Brunovsky
 //! form and $T^{-1}$, zero dynamics, and compiled evaluators for controllers.
 //!
-//! Conventions (fixed, see `shared/DESIGN.md`):
+//! Conventions (fixed, see `ARCHITECTURE.md`):
 //! $\lbrack f,g\rbrack = \frac{\partial g}{\partial x} f - \frac{\partial f}{\partial x} g$,
 //! $\mathrm{ad}_f^k g = [f, \mathrm{ad}_f^{k-1} g]$, $L_f h = \frac{\partial h}{\partial x} f$,
 //! $\alpha = -L_f^n h / L_g L_f^{n-1} h$, $\beta = 1/L_g L_f^{n-1} h$.

@@ -1,6 +1,6 @@
 //! Lie derivatives and Lie brackets of vector fields given as expressions.
 //!
-//! Conventions (fixed project-wide, see `shared/DESIGN.md`):
+//! Conventions (fixed project-wide, see `ARCHITECTURE.md`):
 //!
 //! * $L_f h = \frac{\partial h}{\partial x} f = \sum_i \frac{\partial h}{\partial x_i} f_i$, $L_f^0 h = h$;
 //! * $[f, g] = \frac{\partial g}{\partial x} f - \frac{\partial f}{\partial x} g$;

@@ -1,4 +1,4 @@
-//! The homework (shared/seeds/000_6c0779a78348ce3c.txt) end to end: the
+//! The flexible-joint homework (Problem 1) end to end: the
 //! flexible-joint arm with symbolic parameters and at the default numbers.
 //! Each printed formula of the homework is checked against the derivation by
 //! the zero test of the difference; snapshots hold the derivation as text and LaTeX.

@@ -32,7 +32,7 @@ pub fn flexible_joint() -> (Vec<Symbol>, Vec<Expr>, Vec<Expr>) {
     (x, f, gv)
 }
 
-/// `[f, g] = (dg/dx) f - (df/dx) g` (DESIGN.md convention).
+/// `[f, g] = (dg/dx) f - (df/dx) g` (the convention of `ARCHITECTURE.md`).
 #[allow(dead_code)]
 pub fn bracket(f: &[Expr], g: &[Expr], x: &[Symbol]) -> Vec<Expr> {
     let jf = brunovsky_sym::jacobian(f, x);
