@@ -15,7 +15,9 @@
 //! `examples/bench_scaling.rs`, written to `target/bench-compare/scaling.json`); without it the
 //! behaviour above is unchanged.
 //!
-//! std + anyhow only: the JSON the scripts print is read by the small parser at the end of this file.
+//! The JSON the scripts print is parsed by serde_json into the small `Json` value at the end of
+//! this file (it keeps members in order and reads Python's `NaN`/`Infinity`), which also writes
+//! `results.json`.
 
 use anyhow::{Context, Result, anyhow, bail};
 use std::collections::BTreeMap;
@@ -719,16 +721,14 @@ impl Json {
         }
     }
 
+    /// Parses one JSON text with serde_json, also accepting Python's `NaN`, `Infinity` and
+    /// `-Infinity`; object members keep their order (a repeated key: [`Json::get`] finds the last).
     fn parse(text: &str) -> Result<Json> {
-        let mut p = Parser {
-            b: text.as_bytes(),
-            i: 0,
-        };
-        let v = p.value()?;
-        p.ws();
-        if p.i != p.b.len() {
-            bail!("trailing characters at byte {}", p.i);
-        }
+        use serde::de::DeserializeSeed as _;
+        let text = with_nonfinite_markers(text);
+        let mut de = serde_json::Deserializer::from_str(&text);
+        let v = JsonSeed.deserialize(&mut de)?;
+        de.end()?;
         Ok(v)
     }
 
@@ -805,144 +805,112 @@ fn write_str(s: &mut String, t: &str) {
     s.push('"');
 }
 
-struct Parser<'a> {
-    b: &'a [u8],
-    i: usize,
+/// The spellings Python's `json.dumps` uses for non-finite floats (`allow_nan=True`, its default),
+/// which are not JSON, and the marker strings [`with_nonfinite_markers`] replaces them with.
+const NONFINITE: [(&str, &str, f64); 3] = [
+    ("-Infinity", "\u{0}-Infinity", f64::NEG_INFINITY),
+    ("Infinity", "\u{0}Infinity", f64::INFINITY),
+    ("NaN", "\u{0}NaN", f64::NAN),
+];
+
+/// `text` with every `NaN`, `Infinity` and `-Infinity` outside a string literal replaced by a
+/// JSON string holding its marker (a NUL character and the spelling), so that serde_json reads
+/// it; [`JsonVisitor`] turns the marker back into the number. Text inside strings is unchanged.
+fn with_nonfinite_markers(text: &str) -> std::borrow::Cow<'_, str> {
+    if !NONFINITE.iter().any(|(lit, _, _)| text.contains(lit)) {
+        return text.into();
+    }
+    let mut out = String::with_capacity(text.len() + 16);
+    let (mut in_string, mut escaped) = (false, false);
+    let mut i = 0;
+    while let Some(c) = text[i..].chars().next() {
+        if in_string {
+            match (escaped, c) {
+                (true, _) => escaped = false,
+                (false, '\\') => escaped = true,
+                (false, '"') => in_string = false,
+                _ => {}
+            }
+        } else if c == '"' {
+            in_string = true;
+        } else if let Some((lit, marker, _)) = NONFINITE.iter().find(|(lit, _, _)| text[i..].starts_with(lit)) {
+            out.push('"');
+            // The marker's NUL is written as the JSON escape `\u0000`.
+            out.push_str("\\u0000");
+            out.push_str(&marker[1..]);
+            out.push('"');
+            i += lit.len();
+            continue;
+        }
+        out.push(c);
+        i += c.len_utf8();
+    }
+    out.into()
 }
 
-impl Parser<'_> {
-    fn ws(&mut self) {
-        while self.i < self.b.len() && self.b[self.i].is_ascii_whitespace() {
-            self.i += 1;
-        }
+/// Builds a [`Json`] from serde_json's parse, keeping object members in order of appearance
+/// (serde_json's own `Value` sorts them) and reading the markers of [`with_nonfinite_markers`].
+struct JsonVisitor;
+
+impl<'de> serde::de::Visitor<'de> for JsonVisitor {
+    type Value = Json;
+
+    fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("a JSON value")
     }
 
-    fn eat(&mut self, lit: &str) -> Result<()> {
-        if self.b[self.i..].starts_with(lit.as_bytes()) {
-            self.i += lit.len();
-            Ok(())
-        } else {
-            bail!("expected `{lit}` at byte {}", self.i)
-        }
+    fn visit_unit<E>(self) -> Result<Json, E> {
+        Ok(Json::Null)
     }
 
-    fn value(&mut self) -> Result<Json> {
-        self.ws();
-        match self.b.get(self.i).copied() {
-            None => bail!("unexpected end of input"),
-            Some(b'n') => self.eat("null").map(|_| Json::Null),
-            Some(b't') => self.eat("true").map(|_| Json::Bool(true)),
-            Some(b'f') => self.eat("false").map(|_| Json::Bool(false)),
-            // Python's json.dumps writes these for non-finite floats.
-            Some(b'N') => self.eat("NaN").map(|_| Json::Num(f64::NAN)),
-            Some(b'I') => self.eat("Infinity").map(|_| Json::Num(f64::INFINITY)),
-            Some(b'"') => self.string().map(Json::Str),
-            Some(b'[') => {
-                self.i += 1;
-                let mut a = Vec::new();
-                self.ws();
-                if self.b.get(self.i) == Some(&b']') {
-                    self.i += 1;
-                    return Ok(Json::Arr(a));
-                }
-                loop {
-                    a.push(self.value()?);
-                    self.ws();
-                    match self.b.get(self.i) {
-                        Some(b',') => self.i += 1,
-                        Some(b']') => {
-                            self.i += 1;
-                            return Ok(Json::Arr(a));
-                        }
-                        _ => bail!("expected `,` or `]` at byte {}", self.i),
-                    }
-                }
-            }
-            Some(b'{') => {
-                self.i += 1;
-                let mut m = Vec::new();
-                self.ws();
-                if self.b.get(self.i) == Some(&b'}') {
-                    self.i += 1;
-                    return Ok(Json::Obj(m));
-                }
-                loop {
-                    self.ws();
-                    let k = self.string()?;
-                    self.ws();
-                    self.eat(":")?;
-                    let v = self.value()?;
-                    m.push((k, v));
-                    self.ws();
-                    match self.b.get(self.i) {
-                        Some(b',') => self.i += 1,
-                        Some(b'}') => {
-                            self.i += 1;
-                            return Ok(Json::Obj(m));
-                        }
-                        _ => bail!("expected `,` or `}}` at byte {}", self.i),
-                    }
-                }
-            }
-            Some(_) => self.number(),
-        }
+    fn visit_bool<E>(self, b: bool) -> Result<Json, E> {
+        Ok(Json::Bool(b))
     }
 
-    fn number(&mut self) -> Result<Json> {
-        let start = self.i;
-        if self.b[self.i..].starts_with(b"-Infinity") {
-            self.i += "-Infinity".len();
-            return Ok(Json::Num(f64::NEG_INFINITY));
-        }
-        while self.i < self.b.len()
-            && matches!(self.b[self.i], b'0'..=b'9' | b'-' | b'+' | b'.' | b'e' | b'E')
-        {
-            self.i += 1;
-        }
-        let t = std::str::from_utf8(&self.b[start..self.i])?;
-        t.parse::<f64>()
-            .map(Json::Num)
-            .map_err(|_| anyhow!("bad number `{t}` at byte {start}"))
+    fn visit_i64<E>(self, x: i64) -> Result<Json, E> {
+        Ok(Json::Num(x as f64))
     }
 
-    fn string(&mut self) -> Result<String> {
-        self.eat("\"")?;
-        let mut out = String::new();
-        loop {
-            let rest = std::str::from_utf8(&self.b[self.i..])?;
-            let mut chars = rest.char_indices();
-            let Some((_, c)) = chars.next() else {
-                bail!("unterminated string")
-            };
-            self.i += c.len_utf8();
-            match c {
-                '"' => return Ok(out),
-                '\\' => {
-                    let e = *self.b.get(self.i).ok_or_else(|| anyhow!("unterminated escape"))?;
-                    self.i += 1;
-                    match e {
-                        b'"' => out.push('"'),
-                        b'\\' => out.push('\\'),
-                        b'/' => out.push('/'),
-                        b'b' => out.push('\u{8}'),
-                        b'f' => out.push('\u{c}'),
-                        b'n' => out.push('\n'),
-                        b'r' => out.push('\r'),
-                        b't' => out.push('\t'),
-                        b'u' => {
-                            let hex =
-                                std::str::from_utf8(self.b.get(self.i..self.i + 4).unwrap_or_default())?;
-                            let code = u32::from_str_radix(hex, 16).map_err(|_| anyhow!("bad \\u escape"))?;
-                            self.i += 4;
-                            // Surrogate pairs are not needed for these files: replace them.
-                            out.push(char::from_u32(code).unwrap_or('\u{fffd}'));
-                        }
-                        _ => bail!("bad escape at byte {}", self.i - 1),
-                    }
-                }
-                c => out.push(c),
-            }
+    fn visit_u64<E>(self, x: u64) -> Result<Json, E> {
+        Ok(Json::Num(x as f64))
+    }
+
+    fn visit_f64<E>(self, x: f64) -> Result<Json, E> {
+        Ok(Json::Num(x))
+    }
+
+    fn visit_str<E>(self, t: &str) -> Result<Json, E> {
+        Ok(match NONFINITE.iter().find(|(_, marker, _)| *marker == t) {
+            Some((_, _, x)) => Json::Num(*x),
+            None => Json::Str(t.to_string()),
+        })
+    }
+
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Json, A::Error> {
+        let mut a = Vec::new();
+        while let Some(v) = seq.next_element_seed(JsonSeed)? {
+            a.push(v);
         }
+        Ok(Json::Arr(a))
+    }
+
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<Json, A::Error> {
+        let mut m = Vec::new();
+        while let Some(k) = map.next_key::<String>()? {
+            m.push((k, map.next_value_seed(JsonSeed)?));
+        }
+        Ok(Json::Obj(m))
+    }
+}
+
+/// Deserializes one [`Json`] with [`JsonVisitor`].
+struct JsonSeed;
+
+impl<'de> serde::de::DeserializeSeed<'de> for JsonSeed {
+    type Value = Json;
+
+    fn deserialize<D: serde::Deserializer<'de>>(self, d: D) -> Result<Json, D::Error> {
+        d.deserialize_any(JsonVisitor)
     }
 }
 
@@ -963,6 +931,27 @@ mod tests {
         assert_eq!(again.get("nan"), Some(&Json::Null));
         assert!(Json::parse("{\"a\": 1,}").is_err());
         assert!(Json::parse("[1 2]").is_err());
+        assert!(Json::parse("{} x").is_err());
+    }
+
+    #[test]
+    fn json_reads_python_nonfinite_floats_and_keeps_member_order() {
+        let v = Json::parse(r#"{"z": -Infinity, "a": [Infinity, NaN], "s": "NaN -Infinity \"NaN\"", "m": "\u0000x"}"#)
+            .unwrap();
+        let Json::Obj(m) = &v else { panic!("an object: {v:?}") };
+        let keys: Vec<&str> = m.iter().map(|(k, _)| k.as_str()).collect();
+        assert_eq!(keys, ["z", "a", "s", "m"]);
+        assert_eq!(v.get("z").and_then(Json::as_f64), Some(f64::NEG_INFINITY));
+        let Some(Json::Arr(a)) = v.get("a") else { panic!("an array") };
+        assert_eq!(a[0], Json::Num(f64::INFINITY));
+        assert!(a[1].as_f64().is_some_and(f64::is_nan));
+        // Inside strings the spellings stay text.
+        assert_eq!(v.get("s").and_then(Json::as_str), Some("NaN -Infinity \"NaN\""));
+        assert_eq!(v.get("m").and_then(Json::as_str), Some("\u{0}x"));
+        // Numbers are read exactly (shortest round-trip spellings, as Python prints them).
+        for t in ["0.0012345678901234567", "97.186514", "1e-300", "12345678901234567890"] {
+            assert_eq!(Json::parse(t).unwrap().as_f64(), Some(t.parse::<f64>().unwrap()), "{t}");
+        }
     }
 
     #[test]
