@@ -90,7 +90,7 @@ pub struct RegionRank {
     pub params: SampledParams,
     /// The row scales applied before every SVD of the region (see
     /// [`crate::numeric::equilibration_scales`]): the rank decisions are those of
-    /// $D_r^{-1} [v_1 \dots v_k](x) D_c^{-1}$, invariant to the units of the fields.
+    /// $D_r^{-1} [v_1 \dots v_k]{(x)} D_c^{-1}$, invariant to the units of the fields.
     pub row_scale: Vec<f64>,
     /// The column scales applied before every SVD of the region.
     pub col_scale: Vec<f64>,

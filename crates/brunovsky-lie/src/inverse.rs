@@ -162,10 +162,10 @@ fn in_denominator(e: &Expr, v: &Symbol) -> bool {
 /// residual means $x$ is a root to rounding (about 500 ulp of $x$).
 pub const STEP_AT_ROUNDING: f64 = 1e-13;
 
-/// Iterations of the direct attempt of [`NewtonMaps::solve_continued`] before it continues.
+/// Iterations of the direct attempt of `NewtonMaps::solve_continued` before it continues.
 pub const DIRECT_ITERATIONS: usize = 12;
 
-/// Steps of the continuation of [`NewtonMaps::solve_continued`].
+/// Steps of the continuation of `NewtonMaps::solve_continued`.
 pub const CONTINUATION_STEPS: usize = 8;
 
 /// Options of Newton's method for $T(x) = z$.

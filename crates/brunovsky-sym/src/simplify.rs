@@ -37,7 +37,7 @@ thread_local! {
     static EXCEEDED: Cell<bool> = const { Cell::new(false) };
 }
 
-/// The default budget of [`within_budget`] for the exact normal forms behind
+/// The default budget of `within_budget` for the exact normal forms behind
 /// [`Expr::simplify`] and [`Expr::is_zero`]: this many monomial products.
 pub const EXPANSION_BUDGET: usize = 60_000;
 

@@ -1,5 +1,5 @@
 //! The report's content: one module per section, each a function that fills
-//! a [`Section`] from computations of the other brunovsky crates. No number
+//! a [`Section`](crate::Section) from computations of the other brunovsky crates. No number
 //! of ours is written here by hand; published numbers are quoted from the
 //! course material with the precision they were printed with.
 
