@@ -833,7 +833,8 @@ fn with_nonfinite_markers(text: &str) -> std::borrow::Cow<'_, str> {
             }
         } else if c == '"' {
             in_string = true;
-        } else if let Some((lit, marker, _)) = NONFINITE.iter().find(|(lit, _, _)| text[i..].starts_with(lit)) {
+        } else if let Some((lit, marker, _)) = NONFINITE.iter().find(|(lit, _, _)| text[i..].starts_with(lit))
+        {
             out.push('"');
             // The marker's NUL is written as the JSON escape `\u0000`.
             out.push_str("\\u0000");
@@ -936,21 +937,36 @@ mod tests {
 
     #[test]
     fn json_reads_python_nonfinite_floats_and_keeps_member_order() {
-        let v = Json::parse(r#"{"z": -Infinity, "a": [Infinity, NaN], "s": "NaN -Infinity \"NaN\"", "m": "\u0000x"}"#)
-            .unwrap();
-        let Json::Obj(m) = &v else { panic!("an object: {v:?}") };
+        let v = Json::parse(
+            r#"{"z": -Infinity, "a": [Infinity, NaN], "s": "NaN -Infinity \"NaN\"", "m": "\u0000x"}"#,
+        )
+        .unwrap();
+        let Json::Obj(m) = &v else {
+            panic!("an object: {v:?}")
+        };
         let keys: Vec<&str> = m.iter().map(|(k, _)| k.as_str()).collect();
         assert_eq!(keys, ["z", "a", "s", "m"]);
         assert_eq!(v.get("z").and_then(Json::as_f64), Some(f64::NEG_INFINITY));
-        let Some(Json::Arr(a)) = v.get("a") else { panic!("an array") };
+        let Some(Json::Arr(a)) = v.get("a") else {
+            panic!("an array")
+        };
         assert_eq!(a[0], Json::Num(f64::INFINITY));
         assert!(a[1].as_f64().is_some_and(f64::is_nan));
         // Inside strings the spellings stay text.
         assert_eq!(v.get("s").and_then(Json::as_str), Some("NaN -Infinity \"NaN\""));
         assert_eq!(v.get("m").and_then(Json::as_str), Some("\u{0}x"));
         // Numbers are read exactly (shortest round-trip spellings, as Python prints them).
-        for t in ["0.0012345678901234567", "97.186514", "1e-300", "12345678901234567890"] {
-            assert_eq!(Json::parse(t).unwrap().as_f64(), Some(t.parse::<f64>().unwrap()), "{t}");
+        for t in [
+            "0.0012345678901234567",
+            "97.186514",
+            "1e-300",
+            "12345678901234567890",
+        ] {
+            assert_eq!(
+                Json::parse(t).unwrap().as_f64(),
+                Some(t.parse::<f64>().unwrap()),
+                "{t}"
+            );
         }
     }
 
