@@ -4,14 +4,13 @@
 //! answer, in a correct verdict (a non-involutive distribution is `NotLinearizable` with a
 //! witness, not an error). Never a panic, never a NaN passed off as a result, never a hang.
 //!
-//! Each kind is one function in [`CASES`]; the single test [`catalogue`] runs them all (each
-//! under `catch_unwind`, so a panic inside a library call is reported with the case's name),
-//! prints the count and asserts that every case ran. `cargo test --test bad_input -- --nocapture`
-//! shows the count.
+//! Each kind is one function, listed once in the `catalogue!` table, which makes it one test
+//! (`case::<function>`, so a failure, or a panic inside a library call, is reported under its
+//! case's name, with its description on stderr) and one entry of [`CASES`], whose length
+//! `catalogue_has_every_kind_once` checks. `cargo test --test bad_input` runs them all.
 
 use std::collections::{BTreeMap, HashMap};
 use std::f64::consts::FRAC_PI_2;
-use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use brunovsky::control::ControlError;
 use brunovsky::control::computed_torque::ComputedTorque;
@@ -34,189 +33,107 @@ use brunovsky::plants::{
 use brunovsky::sym::{Expr, SymError, Symbol, parse};
 use nalgebra::{Vector1, Vector2};
 
-/// One kind of bad input: its name and the check (panics on failure).
-type Case = (&'static str, fn());
+/// The catalogue: `case_function => "what it covers"`. Each line becomes one `#[test]` in the
+/// module `case` (so `cargo test --test bad_input case::tolerances` runs one, and a failure is
+/// reported under its case's name and description) and one entry of [`CASES`].
+macro_rules! catalogue {
+    ($($case:ident => $what:literal,)*) => {
+        /// Every kind of bad input covered: its description and its check (panics on failure).
+        const CASES: &[(&str, fn())] = &[$(($what, $case)),*];
 
-/// Every kind of bad input covered. [`catalogue`] asserts that each one ran.
-const CASES: &[Case] = &[
-    (
-        "plant parameter non-finite or non-physical: flexible joint",
-        flexible_joint_params,
-    ),
-    (
-        "plant parameter non-finite or non-physical: pendulum",
-        pendulum_params,
-    ),
-    (
-        "plant parameter non-finite or non-physical: two-link arm",
-        two_link_params,
-    ),
-    ("plant parameter non-finite: quadratic", quadratic_params),
-    ("time span: empty or one-point tspan", tspan_too_short),
-    ("time span: non-monotone tspan", tspan_non_monotone),
-    (
-        "time span: reversed (colon gives nothing, sampled loop needs t_end > t0)",
-        tspan_reversed,
-    ),
-    ("time span: zero length or non-finite end", span_degenerate),
-    ("tolerance: negative, zero or NaN rtol / atol", tolerances),
-    (
-        "step options: zero / negative / NaN step, zero max_steps",
-        step_options,
-    ),
-    ("initial state not finite", initial_state_non_finite),
-    ("expression: unparsable, with line and column", parse_errors),
-    ("expression: unknown function", unknown_function),
-    (
-        "expression: unknown symbol (evaluation and systems)",
-        unknown_symbol,
-    ),
-    ("expression: exact division by zero", exact_division_by_zero),
-    (
-        "expression: domain error at the point (1/x at 0, ln, sqrt)",
-        domain_errors,
-    ),
-    (
-        "system file: TOML syntax error, empty file, binary garbage",
-        system_file_toml,
-    ),
-    ("system file: unknown or missing key", system_file_keys),
-    ("system file: wrong number of rows in f", system_file_f_rows),
-    (
-        "system file: wrong number of rows or columns in g",
-        system_file_g_shape,
-    ),
-    (
-        "system file: a state used as a parameter",
-        system_file_state_as_param,
-    ),
-    ("system file: duplicate names", system_file_duplicate),
-    (
-        "system file: non-finite parameter value",
-        system_file_non_finite_param,
-    ),
-    ("system file: invalid or reserved name", system_file_invalid_name),
-    (
-        "system file: expression error at its line and column",
-        system_file_expression_position,
-    ),
-    (
-        "system file: input inside f (not control-affine)",
-        system_file_input_in_f,
-    ),
-    (
-        "control-affine system built in code: shape, names, parameters",
-        control_affine_new,
-    ),
-    ("target outside the arm's reach", unreachable_target),
-    (
-        "RMRC start on the singular configuration q2 = 0 (J^-1)",
-        rmrc_singular_start,
-    ),
-    (
-        "RMRC start near the singularity, q2 = 1e-9: detected, not NaN",
-        rmrc_near_singular_start,
-    ),
-    (
-        "RMRC target on the workspace boundary (J_d singular for J_d^-1)",
-        rmrc_singular_target,
-    ),
-    ("RMRC gain and method parameters", rmrc_parameters),
-    (
-        "Jacobian inverse at a singular configuration",
-        jacobian_inverse_singular,
-    ),
-    (
-        "relative degree not defined at the given point (ball and beam, origin)",
-        relative_degree_undefined_at_point,
-    ),
-    (
-        "relative degree not defined at all (input never reaches the output)",
-        no_relative_degree,
-    ),
-    (
-        "relative degree below n for full-state linearization",
-        relative_degree_below_n,
-    ),
-    (
-        "non-involutive distribution: a NotLinearizable verdict with a witness",
-        not_involutive,
-    ),
-    (
-        "a region crossing the singular set: a verdict that names the failing points",
-        singular_set_in_region,
-    ),
-    ("beta and alpha where L_g L_f^(n-1) h = 0", beta_at_singular_point),
-    (
-        "closed loop started where L_g L_f^(n-1) h = 0",
-        closed_loop_at_singular_point,
-    ),
-    (
-        "T^-1 of a point outside the image of T (Newton)",
-        newton_outside_image,
-    ),
-    ("finite escape time, x' = a x^2", finite_escape),
-    (
-        "integrator cannot meet its tolerance: StepSizeTooSmall",
-        step_size_too_small,
-    ),
-    ("integrator step limit: MaxSteps", max_steps),
-    ("invalid region or search box", invalid_boxes),
-    (
-        "pole placement: non-finite, unpaired complex, wrong count",
-        bad_poles,
-    ),
-    ("controller gains and periods", controller_parameters),
-    (
-        "compiling the tuple with a non-finite parameter",
-        compile_non_finite_param,
-    ),
-    (
-        "rank tolerance: negative, zero, >= 1, infinite or NaN rtol",
-        rank_tolerance_invalid,
-    ),
-    (
-        "Newton options and round-trip tolerance: NaN, negative or zero tol, zero iterations",
-        newton_and_round_trip_tolerance,
-    ),
-    (
-        "expression: float constant folding that overflows or underflows",
-        non_finite_constants,
-    ),
-];
+        /// One test per kind of bad input.
+        mod case {
+            $(
+                #[test]
+                fn $case() {
+                    let _what = super::OnFailure($what);
+                    super::$case();
+                }
+            )*
+        }
+    };
+}
+
+catalogue! {
+    flexible_joint_params => "plant parameter non-finite or non-physical: flexible joint",
+    pendulum_params => "plant parameter non-finite or non-physical: pendulum",
+    two_link_params => "plant parameter non-finite or non-physical: two-link arm",
+    quadratic_params => "plant parameter non-finite: quadratic",
+    tspan_too_short => "time span: empty or one-point tspan",
+    tspan_non_monotone => "time span: non-monotone tspan",
+    tspan_reversed => "time span: reversed (colon gives nothing, sampled loop needs t_end > t0)",
+    span_degenerate => "time span: zero length or non-finite end",
+    tolerances => "tolerance: negative, zero or NaN rtol / atol",
+    step_options => "step options: zero / negative / NaN step, zero max_steps",
+    initial_state_non_finite => "initial state not finite",
+    parse_errors => "expression: unparsable, with line and column",
+    unknown_function => "expression: unknown function",
+    unknown_symbol => "expression: unknown symbol (evaluation and systems)",
+    exact_division_by_zero => "expression: exact division by zero",
+    domain_errors => "expression: domain error at the point (1/x at 0, ln, sqrt)",
+    system_file_toml => "system file: TOML syntax error, empty file, binary garbage",
+    system_file_keys => "system file: unknown or missing key",
+    system_file_f_rows => "system file: wrong number of rows in f",
+    system_file_g_shape => "system file: wrong number of rows or columns in g",
+    system_file_state_as_param => "system file: a state used as a parameter",
+    system_file_duplicate => "system file: duplicate names",
+    system_file_non_finite_param => "system file: non-finite parameter value",
+    system_file_invalid_name => "system file: invalid or reserved name",
+    system_file_expression_position => "system file: expression error at its line and column",
+    system_file_input_in_f => "system file: input inside f (not control-affine)",
+    control_affine_new => "control-affine system built in code: shape, names, parameters",
+    unreachable_target => "target outside the arm's reach",
+    rmrc_singular_start => "RMRC start on the singular configuration q2 = 0 (J^-1)",
+    rmrc_near_singular_start => "RMRC start near the singularity, q2 = 1e-9: detected, not NaN",
+    rmrc_singular_target => "RMRC target on the workspace boundary (J_d singular for J_d^-1)",
+    rmrc_parameters => "RMRC gain and method parameters",
+    jacobian_inverse_singular => "Jacobian inverse at a singular configuration",
+    relative_degree_undefined_at_point => "relative degree not defined at the given point (ball and beam, origin)",
+    no_relative_degree => "relative degree not defined at all (input never reaches the output)",
+    relative_degree_below_n => "relative degree below n for full-state linearization",
+    not_involutive => "non-involutive distribution: a NotLinearizable verdict with a witness",
+    singular_set_in_region => "a region crossing the singular set: a verdict that names the failing points",
+    beta_at_singular_point => "beta and alpha where L_g L_f^(n-1) h = 0",
+    closed_loop_at_singular_point => "closed loop started where L_g L_f^(n-1) h = 0",
+    newton_outside_image => "T^-1 of a point outside the image of T (Newton)",
+    finite_escape => "finite escape time, x' = a x^2",
+    step_size_too_small => "integrator cannot meet its tolerance: StepSizeTooSmall",
+    max_steps => "integrator step limit: MaxSteps",
+    invalid_boxes => "invalid region or search box",
+    bad_poles => "pole placement: non-finite, unpaired complex, wrong count",
+    controller_parameters => "controller gains and periods",
+    compile_non_finite_param => "compiling the tuple with a non-finite parameter",
+    rank_tolerance_invalid => "rank tolerance: negative, zero, >= 1, infinite or NaN rtol",
+    newton_and_round_trip_tolerance => "Newton options and round-trip tolerance: NaN, negative or zero tol, zero iterations",
+    non_finite_constants => "expression: float constant folding that overflows or underflows",
+}
+
+/// Prints the description of the case whose check is unwinding (a panic inside a library call
+/// included), beside the test's name that the harness reports.
+struct OnFailure(&'static str);
+
+impl Drop for OnFailure {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            eprintln!("bad-input case failed: {}", self.0);
+        }
+    }
+}
 
 /// The number of kinds in the catalogue (kept by hand so that a deleted case is noticed).
 const EXPECTED_KINDS: usize = 51;
 
 #[test]
-fn catalogue() {
+fn catalogue_has_every_kind_once() {
     let mut names: Vec<&str> = CASES.iter().map(|c| c.0).collect();
     names.sort_unstable();
     names.dedup();
-    assert_eq!(names.len(), CASES.len(), "case names must be unique");
+    assert_eq!(names.len(), CASES.len(), "case descriptions must be unique");
     assert_eq!(
         CASES.len(),
         EXPECTED_KINDS,
         "update EXPECTED_KINDS with the catalogue"
     );
-    let mut ran = 0;
-    let mut failed = vec![];
-    for (name, case) in CASES {
-        match catch_unwind(AssertUnwindSafe(case)) {
-            Ok(()) => ran += 1,
-            Err(p) => {
-                let msg = p
-                    .downcast_ref::<String>()
-                    .cloned()
-                    .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
-                    .unwrap_or_default();
-                failed.push(format!("{name}: {msg}"));
-            }
-        }
-    }
-    println!("bad-input catalogue: {} kinds, {ran} passed", CASES.len());
-    assert!(failed.is_empty(), "failed cases:\n{}", failed.join("\n"));
-    assert_eq!(ran, CASES.len());
 }
 
 // ---------------------------------------------------------------- helpers
