@@ -8,8 +8,8 @@
 #![allow(unsafe_code)]
 
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::f64::consts::PI;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use brunovsky_control::feedback::{
     AffineDynamics, FeedbackLinearizingController, FusedLinearizedLoop, LinearizedLoop, OutputReference,
@@ -22,12 +22,16 @@ use brunovsky_sym::Backend;
 use nalgebra::Vector4;
 
 struct Counting;
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    // per thread: the harness runs other tests (and may allocate) on other threads.
+    // const-initialized, no destructor: reading it never allocates
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
 
 // SAFETY: every call forwards unchanged to the system allocator; the counter has no effect on memory.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
@@ -129,13 +133,13 @@ fn fused_loop_matches_generic_loop_and_does_not_allocate() {
     // no allocation per call
     let mut x = x0;
     let mut acc = fused.eval(0.0, &x)[0];
-    let before = ALLOCS.load(Ordering::SeqCst);
+    let before = ALLOCS.with(Cell::get);
     for i in 0..1000 {
         let d = fused.eval(i as f64 * 1e-3, &x);
         x += d * 1e-6;
         acc += d[3];
     }
-    let after = ALLOCS.load(Ordering::SeqCst);
+    let after = ALLOCS.with(Cell::get);
     assert!(acc.is_finite());
     assert_eq!(after - before, 0, "{} allocations in 1000 calls", after - before);
 

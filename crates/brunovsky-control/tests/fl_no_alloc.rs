@@ -7,8 +7,8 @@
 #![allow(unsafe_code)]
 
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::f64::consts::PI;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use brunovsky_control::feedback::{FeedbackLinearizingController, LinearizedLoop, SineOutput};
 use brunovsky_control::io_linearization::IoLinearizingController;
@@ -18,12 +18,16 @@ use brunovsky_sym::Expr;
 use nalgebra::{Vector1, Vector2, Vector4};
 
 struct Counting;
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    // per thread: the harness runs other tests (and may allocate) on other threads.
+    // const-initialized, no destructor: reading it never allocates
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
 
 // SAFETY: every call forwards unchanged to the system allocator; the counter has no effect on memory.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
@@ -54,7 +58,7 @@ fn controller_and_loop_do_not_allocate_per_call() {
     let xp = Vector2::new(0.3, 0.1);
     // warm-up: sizes the per-thread scratch buffers
     let mut acc = ctrl.control(&x) + lp.eval(0.0, &x)[0] + io.tracking_control(&xp, &Vector1::new(0.5), 0.0);
-    let before = ALLOCS.load(Ordering::SeqCst);
+    let before = ALLOCS.with(Cell::get);
     for i in 0..1000 {
         let t = i as f64 * 1e-3;
         acc += ctrl.control(&x);
@@ -63,7 +67,7 @@ fn controller_and_loop_do_not_allocate_per_call() {
         x += d * 1e-6;
         acc += io.control(&xp) + io.tracking_control(&xp, &Vector1::new(0.5), 0.0);
     }
-    let after = ALLOCS.load(Ordering::SeqCst);
+    let after = ALLOCS.with(Cell::get);
     assert!(acc.is_finite());
     assert_eq!(
         after - before,
