@@ -535,7 +535,7 @@ enum Step {
 /// A straight-line interval program for several expressions over an input layout (one node of
 /// the DAG = one step, so common subexpressions are evaluated once).
 ///
-/// $[f_1, \dots, f_k](B)$ for a box $B$ given as one [`Interval`] per input; the result of
+/// $[f_1, \dots, f_k]{(B)}$ for a box $B$ given as one [`Interval`] per input; the result of
 /// each output is an [`Enclosure`] (module docs).
 #[derive(Debug, Clone)]
 pub struct IntervalProgram {
