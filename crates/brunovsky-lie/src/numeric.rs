@@ -3,7 +3,7 @@
 
 use std::collections::BTreeMap;
 
-use brunovsky_sym::{Compiled, Expr, Symbol, compile};
+use brunovsky_sym::{Compiled, Evaluate, Expr, FastProgram, Symbol, compile};
 
 use crate::LieError;
 
@@ -311,13 +311,28 @@ impl SplitMix64 {
     }
 }
 
+/// After this many evaluations a [`NumFn`] compiles its program to native code (where the
+/// `jit` feature of brunovsky-sym is on and the host is supported), so that only functions
+/// evaluated many times pay the compile time: a program evaluated `k` times costs at most about
+/// `min(k, JIT_AFTER_EVALUATIONS)` interpreted evaluations plus one native compilation beyond
+/// the best of the two strategies. Results are unchanged: the native code performs the
+/// interpreter's operations in the same order (bit for bit, checked in brunovsky-sym's tests).
+pub const JIT_AFTER_EVALUATIONS: usize = 1000;
+
 /// A list of expressions compiled over `states ++ params`, with the parameter
-/// values fixed: `eval(x, out)` evaluates all of them at `x`.
+/// values fixed: `eval(x, out)` evaluates all of them at `x` (interpreted for the first
+/// [`JIT_AFTER_EVALUATIONS`] calls, natively after).
 pub(crate) struct NumFn {
-    compiled: Compiled,
+    tier: Tier,
+    evaluations: usize,
     inputs: Vec<f64>,
     workspace: Vec<f64>,
     n_states: usize,
+}
+
+enum Tier {
+    Interpreted(Compiled),
+    Fast(FastProgram),
 }
 
 impl NumFn {
@@ -335,7 +350,8 @@ impl NumFn {
         let compiled = compile(exprs, &syms)?;
         let workspace = vec![0.0; compiled.workspace_len()];
         Ok(Self {
-            compiled,
+            tier: Tier::Interpreted(compiled),
+            evaluations: 0,
             inputs,
             workspace,
             n_states: states.len(),
@@ -343,12 +359,29 @@ impl NumFn {
     }
 
     pub(crate) fn n_outputs(&self) -> usize {
-        self.compiled.n_outputs()
+        match &self.tier {
+            Tier::Interpreted(c) => c.n_outputs(),
+            Tier::Fast(f) => f.n_outputs(),
+        }
     }
 
     pub(crate) fn eval(&mut self, x: &[f64], out: &mut [f64]) {
         self.inputs[..self.n_states].copy_from_slice(x);
-        self.compiled.eval(&self.inputs, &mut self.workspace, out);
+        self.evaluations += 1;
+        if self.evaluations == JIT_AFTER_EVALUATIONS
+            && let Tier::Interpreted(c) = &self.tier
+        {
+            // a copy of the instruction list: small beside the native compilation itself
+            let fast = FastProgram::new(c.clone());
+            if self.workspace.len() < fast.scratch_len() {
+                self.workspace.resize(fast.scratch_len(), 0.0);
+            }
+            self.tier = Tier::Fast(fast);
+        }
+        match &self.tier {
+            Tier::Interpreted(c) => c.eval(&self.inputs, &mut self.workspace, out),
+            Tier::Fast(f) => f.eval(&self.inputs, &mut self.workspace, out),
+        }
     }
 
     pub(crate) fn eval_vec(&mut self, x: &[f64]) -> Vec<f64> {
@@ -391,6 +424,24 @@ pub(crate) fn param_values(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn numfn_values_do_not_change_when_it_moves_to_native_code() {
+        // the same points before and after the tier switch: bit-identical values
+        let e = brunovsky_sym::parse("sin(x)*cos(y)^2/(1 + x^2) + exp(-y)*x^3 - tan(x/3)").unwrap();
+        let states = vec![Symbol::new("x"), Symbol::new("y")];
+        let mut f = NumFn::new(std::slice::from_ref(&e), &states, &BTreeMap::new()).unwrap();
+        let pts: Vec<[f64; 2]> = (0..50)
+            .map(|k| [0.37 * k as f64 - 9.0, 1.5 - 0.11 * k as f64])
+            .collect();
+        let first: Vec<u64> = pts.iter().map(|p| f.eval_vec(p)[0].to_bits()).collect();
+        for _ in 0..JIT_AFTER_EVALUATIONS {
+            f.eval_vec(&pts[0]);
+        }
+        assert!(matches!(f.tier, Tier::Fast(_)));
+        let later: Vec<u64> = pts.iter().map(|p| f.eval_vec(p)[0].to_bits()).collect();
+        assert_eq!(first, later);
+    }
 
     #[test]
     fn rank_counts_singular_values_above_relative_threshold() {
