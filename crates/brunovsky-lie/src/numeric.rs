@@ -311,8 +311,9 @@ impl SplitMix64 {
     }
 }
 
-/// After this many evaluations a [`NumFn`] compiles its program to native code (where the
-/// `jit` feature of brunovsky-sym is on and the host is supported), so that only functions
+/// After this many evaluations the crate's numeric evaluator (`NumFn`, used by the sampled
+/// passes and by Newton) compiles its program to native code (where the `jit` feature of
+/// brunovsky-sym is on and the host is supported), so that only functions
 /// evaluated many times pay the compile time: a program evaluated `k` times costs at most about
 /// `min(k, JIT_AFTER_EVALUATIONS)` interpreted evaluations plus one native compilation beyond
 /// the best of the two strategies. Results are unchanged: the native code performs the
