@@ -452,6 +452,19 @@ impl SplitMix64 {
     }
 }
 
+/// The search box has one interval per state and `u` one value per input (finite).
+fn check_box_and_input(sys: &ControlAffine, search_box: &SearchBox, u: &[f64]) -> Result<(), ControlError> {
+    let n = sys.n();
+    if search_box.dim() != n {
+        return Err(ControlError::Shape {
+            what: "search box".into(),
+            expected: format!("{n} intervals (one per state of `{}`)", sys.name),
+            got: format!("{}", search_box.dim()),
+        });
+    }
+    check_input(sys, u)
+}
+
 fn check_input(sys: &ControlAffine, u: &[f64]) -> Result<(), ControlError> {
     if u.len() != sys.m() {
         return Err(ControlError::Shape {
@@ -578,14 +591,7 @@ pub fn find_equilibria(
     opts: &EquilibriumSearch,
 ) -> Result<EquilibriumReport, ControlError> {
     let n = sys.n();
-    if search_box.dim() != n {
-        return Err(ControlError::Shape {
-            what: "search box".into(),
-            expected: format!("{n} intervals (one per state of `{}`)", sys.name),
-            got: format!("{}", search_box.dim()),
-        });
-    }
-    check_input(sys, u)?;
+    check_box_and_input(sys, search_box, u)?;
     opts.validate()?;
     let mut field = CompiledField::new(sys, "finding equilibria")?;
     field.set_input(u);
@@ -1123,14 +1129,7 @@ pub fn certify_equilibria(
     opts: &CertifyOptions,
 ) -> Result<CertifiedEquilibria, ControlError> {
     let n = sys.n();
-    if search_box.dim() != n {
-        return Err(ControlError::Shape {
-            what: "search box".into(),
-            expected: format!("{n} intervals (one per state of `{}`)", sys.name),
-            got: format!("{}", search_box.dim()),
-        });
-    }
-    check_input(sys, u)?;
+    check_box_and_input(sys, search_box, u)?;
     if !(opts.min_width > 0.0 && opts.min_width.is_finite()) {
         return Err(ControlError::InvalidParameter {
             name: "min_width".into(),
