@@ -38,3 +38,6 @@ pub mod sweep;
 pub mod trajectory;
 
 pub use error::ControlError;
+pub use feedback::{FeedbackLinearizingController, LinearizedLoop};
+pub use poles::chain_gains_real;
+pub use sweep::{Shard, par_sweep, settling_time};

@@ -10,7 +10,9 @@ use std::f64::consts::PI;
 use std::path::Path;
 
 use brunovsky_control::claims::{ClaimParams, ClaimValue, ClaimsFile, Derived, check_claims};
-use brunovsky_control::poles::chain_gains_real;
+use brunovsky_control::{
+    ControlError, FeedbackLinearizingController, LinearizedLoop, Shard, chain_gains_real, par_sweep,
+};
 use brunovsky_lie::{
     CompiledTuple, ControlAffine, Derivation, FeedbackLinearization, Region, lie_derivative,
 };
@@ -47,9 +49,11 @@ fn build(opts: &Options, s: &mut Section) -> Result<(), BoxError> {
     derivation(opts, s, &sym, &h)?;
     claims(opts, s)?;
     let num = FlexibleJoint::default();
-    let ct = FeedbackLinearization::new(&num.control_affine(), &h)?.compile()?;
+    let sys = num.control_affine();
+    let lin = FeedbackLinearization::new(&sys, &h)?;
+    let ct = lin.compile()?;
     closed_loop(opts, s, &num, &ct)?;
-    sweep(opts, s, &num, &ct)?;
+    sweep(opts, s, &sys, &lin)?;
     Ok(())
 }
 
@@ -727,7 +731,7 @@ fn closed_loop(
 
 /// The last time `|y|` is above 2 % of `|y(0)|` (None when still above at the end).
 /// The 2 % settling time of `y`: the first time after which `|y| <= 0.02 |y(0)|`
-/// ([`brunovsky_control::sweep::settling_time`]; `None` if it never settles).
+/// ([`brunovsky_control::settling_time`]; `None` if it never settles).
 fn settling(t: &[f64], y: &[f64]) -> Option<f64> {
     let band = 0.02 * y.first()?.abs();
     let size: Vec<f64> = y.iter().map(|v| v.abs()).collect();
@@ -735,10 +739,15 @@ fn settling(t: &[f64], y: &[f64]) -> Option<f64> {
     if size.iter().all(|v| *v <= band) {
         return None;
     }
-    brunovsky_control::sweep::settling_time(t, &size, band)
+    brunovsky_control::settling_time(t, &size, band)
 }
 
-fn sweep(opts: &Options, s: &mut Section, plant: &FlexibleJoint, ct: &CompiledTuple) -> Result<(), BoxError> {
+fn sweep(
+    opts: &Options,
+    s: &mut Section,
+    sys: &ControlAffine,
+    lin: &FeedbackLinearization,
+) -> Result<(), BoxError> {
     s.heading("Pole sweep: settling time and peak torque");
     let (ns, nd) = if opts.quick { (6, 5) } else { (20, 16) };
     let scales: Vec<f64> = (0..ns).map(|i| 0.4 + 2.1 * i as f64 / (ns - 1) as f64).collect();
@@ -752,25 +761,26 @@ fn sweep(opts: &Options, s: &mut Section, plant: &FlexibleJoint, ct: &CompiledTu
     ));
     let n = 1501;
     let times: Vec<f64> = (0..n).map(|i| 15.0 * i as f64 / (n - 1) as f64).collect();
+    // the placements row by row (spread d outer, scale s inner), as the heat maps index them
+    let grid: Vec<(f64, f64)> = spreads
+        .iter()
+        .flat_map(|&d| scales.iter().map(move |&sc| (d, sc)))
+        .collect();
+    let runs = par_sweep(&grid, Shard::ALL, None, |_, &(d, sc)| {
+        sweep_run(
+            sys,
+            lin,
+            &[-sc, -sc * (1.0 + d), -sc * (1.0 + 2.0 * d), -sc * (1.0 + 3.0 * d)],
+            &times,
+        )
+    });
     let mut settle = vec![vec![f64::NAN; ns]; nd];
     let mut peak = vec![vec![f64::NAN; ns]; nd];
-    for (j, &d) in spreads.iter().enumerate() {
-        for (i, &sc) in scales.iter().enumerate() {
-            let poles = [-sc, -sc * (1.0 + d), -sc * (1.0 + 2.0 * d), -sc * (1.0 + 3.0 * d)];
-            let kv = chain_gains_real(&poles)?;
-            let k = [kv[0], kv[1], kv[2], kv[3]];
-            let integ = DormandPrince45::new(1e-6, 1e-9);
-            let mut fx = |_t: f64, x: &Vector4<f64>| plant.xdot(x, control(ct, &k, x.as_slice()));
-            // A failed integration leaves the cell grey (NaN), as the caption says.
-            if let Ok(sol) = integ.solve_at(&mut fx, &times, &x0()) {
-                let q2: Vec<f64> = sol.y.iter().map(|x| x[1]).collect();
-                settle[j][i] = settling(&sol.t, &q2).unwrap_or(f64::NAN);
-                peak[j][i] = sol
-                    .y
-                    .iter()
-                    .map(|x| control(ct, &k, x.as_slice()).abs())
-                    .fold(0.0, f64::max);
-            }
+    for (idx, run) in runs {
+        // A failed integration leaves the cell grey (NaN), as the caption says.
+        if let Some((st, pk)) = run? {
+            settle[idx / ns][idx % ns] = st;
+            peak[idx / ns][idx % ns] = pk;
         }
     }
     let marker = vec![Marker {
@@ -810,4 +820,36 @@ fn sweep(opts: &Options, s: &mut Section, plant: &FlexibleJoint, ct: &CompiledTu
     )?);
     s.plot(h2.render("sweep-peak-torque", "Peak torque over the pole placement, colour on a log scale: faster poles settle sooner and cost torque.")?);
     Ok(())
+}
+
+/// One placement of the pole sweep, as `brunovsky sweep poles` runs it: the
+/// [`FeedbackLinearizingController`] with the chain gains for `poles`, its fused closed loop
+/// [`LinearizedLoop`] (`x' = f(x) + g(x) u(x)` as one compiled program) integrated from x0 at
+/// `times` by Dormand–Prince 5(4) (rtol 1e-6, atol 1e-9). Returns the 2 % settling time of q2
+/// (NaN when it does not settle) and the peak `|u|` at `times`, or `None` when the integration
+/// failed.
+///
+/// # Errors
+/// Pole-placement and compilation errors (the same for every placement, so the section fails).
+fn sweep_run(
+    sys: &ControlAffine,
+    lin: &FeedbackLinearization,
+    poles: &[f64; 4],
+    times: &[f64],
+) -> Result<Option<(f64, f64)>, ControlError> {
+    let k = chain_gains_real(poles)?;
+    let ctrl = FeedbackLinearizingController::<4>::new(lin, Vector4::from_column_slice(k.as_slice()))?;
+    let mut lp = LinearizedLoop::new(sys, &ctrl, None)?;
+    let integ = DormandPrince45::new(1e-6, 1e-9);
+    let Ok(sol) = integ.solve_at(&mut lp, times, &x0()) else {
+        return Ok(None);
+    };
+    let q2: Vec<f64> = sol.y.iter().map(|x| x[1]).collect();
+    let settle = settling(&sol.t, &q2).unwrap_or(f64::NAN);
+    let peak = sol
+        .t
+        .iter()
+        .zip(&sol.y)
+        .fold(0.0, |m: f64, (t, x)| m.max(lp.control(*t, x).abs()));
+    Ok(Some((settle, peak)))
 }
