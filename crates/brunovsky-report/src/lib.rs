@@ -5,16 +5,26 @@
 //! the lecture slides — and writes a self-contained HTML file, a Markdown
 //! version and the data behind every table and plot.
 //!
-//! - [`model`]: a [`Report`] of [`Section`]s of blocks (prose, [`Formula`]s,
-//!   [`Table`]s, [`Plot`]s);
-//! - [`published`]: a number as printed ([`Published`]) and the verdict on
-//!   ours ([`Status`]): reproduced when ours, rounded to the printed
+//! The public API is this page, flat:
+//!
+//! - building: [`Options`], [`all_sections`] (each a [`SectionSpec`]),
+//!   [`build_report`] / [`build_sections`] with their [`Progress`], and [`run`]
+//!   (build and write), [`default_out_dir`];
+//! - the document model: a [`Report`] of [`Section`]s of [`Block`]s (prose,
+//!   [`Formula`]s, [`Table`]s of [`Cell`]s, [`Plot`]s with their [`DataTable`]
+//!   of [`Value`]s);
+//! - published numbers: a number as printed ([`Published`]) and the verdict
+//!   on ours ([`Status`]): reproduced when ours, rounded to the printed
 //!   precision, prints the same digits;
-//! - [`plot`]: line plots, heat maps, category maps, phase portraits and arm
-//!   drawings, as SVG strings;
-//! - [`math`]: formulas in MathML, LaTeX and text at once;
-//! - [`html`], [`markdown`], [`output`]: rendering and all-or-nothing writing;
-//! - [`sections`]: the report's content, one module per section.
+//! - writing: [`write_report`] (all or nothing), [`html_escape`],
+//!   [`markdown_table_without_formulas`] (the snapshot form of a table);
+//! - errors: [`ReportError`], and [`BoxError`] for a section's builder.
+//!
+//! Inside (private modules, for whoever changes the report): `model.rs`,
+//! `published.rs`, `math.rs` (formulas in MathML, LaTeX and text at once),
+//! `plot/` (line plots, heat maps, category maps, phase portraits and arm
+//! drawings as SVG strings, one file per kind), `html.rs`, `markdown.rs`,
+//! `output.rs`, and `sections/`, the report's content, one module per section.
 //!
 //! # Examples
 //! ```
@@ -23,27 +33,32 @@
 //! let mut t = Table::published("sums", "A printed number and ours");
 //! t.compare("sum |theta1|", Published::new("97.19").unwrap(), 97.186514);
 //! s.table(t);
-//! let status = s.tables().next().unwrap().rows[0][4].to_text();
+//! let status = s.tables().next().unwrap().rows()[0][4].to_text();
 //! assert_eq!(status, "reproduced");
 //! ```
 
-pub mod error;
-pub mod html;
-pub mod markdown;
-pub mod math;
-pub mod model;
-pub mod output;
-pub mod plot;
-pub mod published;
-pub mod sections;
+mod error;
+mod html;
+mod markdown;
+mod math;
+mod model;
+mod output;
+mod plot;
+mod published;
+mod sections;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 pub use error::{BoxError, ReportError};
-pub use math::Math;
+pub use html::escape as html_escape;
+pub use markdown::table_without_formulas as markdown_table_without_formulas;
 pub use model::{Block, Cell, DataTable, Formula, Plot, Report, Section, Table, Value};
+pub use output::write_report;
 pub use published::{Published, Status};
+pub use sections::all as all_sections;
+
+pub(crate) use math::Math;
 
 /// How the report is built.
 #[derive(Clone, Debug)]
@@ -66,7 +81,7 @@ impl Default for Options {
 }
 
 /// The workspace root this crate was built in (two levels above its manifest).
-pub fn workspace_root() -> PathBuf {
+fn workspace_root() -> PathBuf {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR"));
     dir.ancestors().nth(2).unwrap_or(dir).to_path_buf()
 }
@@ -108,7 +123,7 @@ pub enum Progress<'a> {
     },
 }
 
-/// Builds every section of [`sections::all`] in order.
+/// Builds every section of [`all_sections`] in order.
 ///
 /// # Errors
 /// [`ReportError::Section`] naming the first section that failed.
@@ -194,10 +209,10 @@ fn summary_table(report: &Report) -> Table {
     t
 }
 
-/// Builds the report and writes it to `out` (see [`output`]); returns the directory written.
+/// Builds the report and writes it to `out` (see [`write_report`]); returns the directory written.
 ///
 /// # Errors
-/// Any error of [`build_report`] or [`output::write_report`]; nothing is written then.
+/// Any error of [`build_report`] or [`write_report`]; nothing is written then.
 pub fn run(opts: &Options, out: &Path, progress: impl FnMut(Progress<'_>)) -> Result<PathBuf, ReportError> {
     let report = build_report(opts, progress)?;
     output::write_report(&report, out)

@@ -91,10 +91,10 @@ pub fn table(t: &Table) -> String {
     render_table(t, false)
 }
 
-/// As [`table`], with every formula cell (code) shown as `‹formula›`, and a
-/// "not reproduced" verdict on a formula shown without it: the structure and
-/// verdicts of a table, independent of how the expression engine prints (for
-/// snapshots).
+/// One table as a Markdown pipe table with its caption in bold above it, as in `report.md`,
+/// except that every formula cell (code) is shown as `‹formula›` and a "not reproduced"
+/// verdict on a formula without it: the structure and verdicts of a table, independent of how
+/// the expression engine prints (for snapshots).
 pub fn table_without_formulas(t: &Table) -> String {
     render_table(t, true)
 }

@@ -149,16 +149,6 @@ impl Math {
     pub fn eq(lhs: Math, rhs: Math) -> Self {
         Math::seq(&[lhs, Math::op("="), rhs])
     }
-    /// A superscript: `base^sup`.
-    pub fn superscript(base: Math, sup: Math) -> Self {
-        let t = base.text_only || sup.text_only;
-        Math::raw(
-            format!("<msup>{}{}</msup>", wrap(&base.mathml), wrap(&sup.mathml)),
-            format!("{{{}}}^{{{}}}", base.latex, sup.latex),
-            format!("{}^{}", base.text, sup.text),
-        )
-        .taint(t)
-    }
     /// A subscript: `base_sub`.
     pub fn subscript(base: Math, sub: Math) -> Self {
         let t = base.text_only || sub.text_only;

@@ -1,7 +1,6 @@
 //! The document model: a [`Report`] of [`Section`]s, each a list of [`Block`]s
 //! (prose, formulas, tables, plots), rendered to HTML and Markdown by
-//! [`crate::html`] and [`crate::markdown`] and written with its data by
-//! [`crate::output`].
+//! `html.rs` and `markdown.rs` and written with its data by `output.rs`.
 
 use serde::Serialize;
 
@@ -34,13 +33,13 @@ impl Report {
 #[derive(Clone, Debug, Serialize)]
 pub struct Section {
     /// Anchor and file-name prefix: lowercase ASCII letters, digits and `-`.
-    pub id: String,
+    pub(crate) id: String,
     /// The heading shown.
-    pub title: String,
+    pub(crate) title: String,
     /// The content, in order.
-    pub blocks: Vec<Block>,
+    pub(crate) blocks: Vec<Block>,
     /// Extra data files (`data/<section>-<name>.json`) behind the section's results.
-    pub attachments: Vec<Attachment>,
+    pub(crate) attachments: Vec<Attachment>,
 }
 
 /// A JSON document written beside the report as `data/<section>-<name>.json`.
@@ -61,6 +60,18 @@ impl Section {
             blocks: Vec::new(),
             attachments: Vec::new(),
         }
+    }
+    /// The id: anchor and data-file prefix (a slug of the id given to [`Section::new`]).
+    pub fn id(&self) -> &str {
+        &self.id
+    }
+    /// The heading shown.
+    pub fn title(&self) -> &str {
+        &self.title
+    }
+    /// The content, in order.
+    pub fn blocks(&self) -> &[Block] {
+        &self.blocks
     }
     /// Appends a subheading.
     pub fn heading(&mut self, text: &str) -> &mut Self {
@@ -196,13 +207,13 @@ impl Formula {
 #[derive(Clone, Debug, Serialize)]
 pub struct Table {
     /// File-name part of `data/<section>-<id>.csv`.
-    pub id: String,
+    pub(crate) id: String,
     /// The caption shown above the table.
-    pub caption: String,
+    pub(crate) caption: String,
     /// Column headings.
-    pub columns: Vec<String>,
+    pub(crate) columns: Vec<String>,
     /// Rows; each has one cell per column.
-    pub rows: Vec<Vec<Cell>>,
+    pub(crate) rows: Vec<Vec<Cell>>,
 }
 
 /// The columns of a table of published numbers.
@@ -217,6 +228,22 @@ impl Table {
             columns: columns.iter().map(|c| c.to_string()).collect(),
             rows: Vec::new(),
         }
+    }
+    /// The id: file-name part of `data/<section>-<id>.csv` (a slug of the id given to [`Table::new`]).
+    pub fn id(&self) -> &str {
+        &self.id
+    }
+    /// The caption shown above the table.
+    pub fn caption(&self) -> &str {
+        &self.caption
+    }
+    /// The column headings.
+    pub fn columns(&self) -> &[String] {
+        &self.columns
+    }
+    /// The rows, each with one cell per column (checked by [`Table::row`]).
+    pub fn rows(&self) -> &[Vec<Cell>] {
+        &self.rows
     }
     /// An empty table of published numbers: `quantity, published, ours, difference, status`.
     pub fn published(id: &str, caption: &str) -> Self {
@@ -388,15 +415,34 @@ pub fn fmt_sci(value: f64, digits: usize) -> String {
 #[derive(Clone, Debug, Serialize)]
 pub struct Plot {
     /// File-name part of `data/<section>-<id>.csv` and `plots/<section>-<id>.svg`.
-    pub id: String,
+    pub(crate) id: String,
     /// The caption shown under the plot.
-    pub caption: String,
+    pub(crate) caption: String,
     /// The SVG document.
     #[serde(skip)]
-    pub svg: String,
+    pub(crate) svg: String,
     /// The data drawn, in long form (one row per point).
     #[serde(skip)]
-    pub data: DataTable,
+    pub(crate) data: DataTable,
+}
+
+impl Plot {
+    /// The id: file-name part of `data/<section>-<id>.csv` and `plots/<section>-<id>.svg` (a slug).
+    pub fn id(&self) -> &str {
+        &self.id
+    }
+    /// The caption shown under the plot.
+    pub fn caption(&self) -> &str {
+        &self.caption
+    }
+    /// The SVG document.
+    pub fn svg(&self) -> &str {
+        &self.svg
+    }
+    /// The data drawn, in long form (one row per point).
+    pub fn data(&self) -> &DataTable {
+        &self.data
+    }
 }
 
 /// Columns of numbers or text: the data behind a plot, written as CSV.

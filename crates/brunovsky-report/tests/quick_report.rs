@@ -8,7 +8,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use brunovsky_report::{Published, sections};
+use brunovsky_report::{Published, all_sections};
 use quick_xml::events::Event;
 use serde_json::Value as J;
 
@@ -51,7 +51,7 @@ fn build() -> (TempDir, PathBuf, String) {
 #[test]
 fn quick_report_is_complete_checked_and_well_formed() {
     let (_tmp, out, stderr) = build();
-    let specs = sections::all();
+    let specs = all_sections();
     let html = read(&out.join("index.html"));
     let md = read(&out.join("report.md"));
     let json: J = serde_json::from_str(&read(&out.join("data/report.json"))).expect("report.json parses");
@@ -76,7 +76,7 @@ fn quick_report_is_complete_checked_and_well_formed() {
             "HTML lacks section {}",
             spec.id
         );
-        let title_html = brunovsky_report::html::escape(spec.title);
+        let title_html = brunovsky_report::html_escape(spec.title);
         assert!(
             html.contains(&format!("<h2>{}. {title_html}</h2>", i + 1)),
             "HTML lacks heading {}",
@@ -163,7 +163,7 @@ fn check_published(json: &J) {
         }
     }
     assert!(
-        n_rows > 0 || sections::all().len() <= 2,
+        n_rows > 0 || all_sections().len() <= 2,
         "no published numbers checked"
     );
 }
@@ -357,18 +357,18 @@ fn markdown_tables_match_snapshots() {
     settings.set_omit_expression(true);
     let _guard = settings.bind_to_scope();
     for s in &report.sections {
-        if s.id == "performance" {
+        if s.id() == "performance" {
             continue; // depends on whether target/bench-compare/results.json exists
         }
         // The homework-claims table follows systems/claims/ (owned by the CLI); its verdicts are
         // checked row by row in `quick_report_is_complete_checked_and_well_formed` instead.
         let tables: String = s
             .tables()
-            .filter(|t| t.id != "homework-claims")
-            .map(brunovsky_report::markdown::table_without_formulas)
+            .filter(|t| t.id() != "homework-claims")
+            .map(brunovsky_report::markdown_table_without_formulas)
             .collect();
         if !tables.is_empty() {
-            insta::assert_snapshot!(format!("tables-{}", s.id), tables);
+            insta::assert_snapshot!(format!("tables-{}", s.id()), tables);
         }
     }
 }
@@ -398,7 +398,7 @@ fn refuses_to_replace_a_directory_that_is_not_a_report() {
         timings: vec![],
         quick: true,
     };
-    let err = brunovsky_report::output::write_report(&report, &tmp.0).unwrap_err();
+    let err = brunovsky_report::write_report(&report, &tmp.0).unwrap_err();
     assert!(
         matches!(err, brunovsky_report::ReportError::OutDir { .. }),
         "{err}"
@@ -459,6 +459,6 @@ fn a_failing_section_is_named_and_nothing_is_written() {
     let tmp = TempDir::new("collide");
     let mut report = brunovsky_report::build_sections(&opts, &specs[..1], &mut |_| {}).unwrap();
     report.sections.push(report.sections[0].clone());
-    assert!(brunovsky_report::output::write_report(&report, &tmp.0).is_err());
+    assert!(brunovsky_report::write_report(&report, &tmp.0).is_err());
     assert!(!tmp.0.exists());
 }

@@ -9,7 +9,7 @@
 //! every point.
 //!
 //! One file per plot kind — [`LinePlot`] (`line.rs`), [`PhasePortrait`]
-//! (`phase.rs`), [`HeatMap`] (`heatmap.rs`, coloured by [`viridis`] from
+//! (`phase.rs`), [`HeatMap`] (`heatmap.rs`, coloured by viridis from
 //! `colormap.rs`), [`CategoryMap`] (`category.rs`) and [`ArmDrawing`]
 //! (`arm.rs`) — over the shared parts: the Cartesian frame and the SVG writer
 //! (`frame.rs`), series and markers (`series.rs`), Liang–Barsky clipping
@@ -34,13 +34,12 @@ mod series;
 
 pub use arm::ArmDrawing;
 pub use category::CategoryMap;
-pub use clip::clip_polyline;
-pub use colormap::viridis;
+#[cfg(test)] // the performance section's tests read the tick labels
 pub use frame::log_tick_label;
 pub use heatmap::HeatMap;
 pub use line::LinePlot;
 pub use phase::PhasePortrait;
-pub use series::{Series, Style};
+pub use series::Style;
 
 /// Colours of successive series (Okabe–Ito, readable by colour-blind readers).
 pub const PALETTE: [RGBColor; 7] = [
@@ -62,8 +61,6 @@ type Chart<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64
 pub enum Legend {
     /// Upper right corner of the plotting area.
     UpperRight,
-    /// Lower right corner.
-    LowerRight,
     /// Upper left corner.
     UpperLeft,
     /// Lower left corner.
@@ -74,7 +71,6 @@ impl Legend {
     fn position(self) -> SeriesLabelPosition {
         match self {
             Legend::UpperRight => SeriesLabelPosition::UpperRight,
-            Legend::LowerRight => SeriesLabelPosition::LowerRight,
             Legend::UpperLeft => SeriesLabelPosition::UpperLeft,
             Legend::LowerLeft => SeriesLabelPosition::LowerLeft,
         }

@@ -32,11 +32,6 @@ pub fn matrix(rows: &[Vec<Expr>]) -> Math {
     )
 }
 
-/// `name = column`.
-pub fn named_column(name: &str, v: &[Expr]) -> Math {
-    Math::eq(Math::ident(name), column(v))
-}
-
 /// `(t, y)` pairs of one component of a sampled trajectory.
 pub fn series(t: &[f64], y: impl Iterator<Item = f64>) -> Vec<(f64, f64)> {
     t.iter().copied().zip(y).collect()
