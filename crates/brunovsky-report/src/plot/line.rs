@@ -56,6 +56,17 @@ impl LinePlot {
             x_labels: None,
         }
     }
+    /// Adds a series drawn in `style`.
+    #[allow(dead_code)] // the builder's vocabulary (the unit tests use it; the sections use add_colored)
+    pub fn add(mut self, name: &str, points: Vec<(f64, f64)>, style: Style) -> Self {
+        self.series.push(Series {
+            name: name.to_string(),
+            points,
+            style,
+            color: None,
+        });
+        self
+    }
     /// Adds a series in a given palette colour.
     pub fn add_colored(mut self, name: &str, points: Vec<(f64, f64)>, style: Style, color: usize) -> Self {
         self.series.push(Series {
@@ -65,6 +76,11 @@ impl LinePlot {
             color: Some(color),
         });
         self
+    }
+    /// Adds a solid line.
+    #[allow(dead_code)] // as `add`
+    pub fn line(self, name: &str, points: Vec<(f64, f64)>) -> Self {
+        self.add(name, points, Style::Line)
     }
     /// Adds a labelled marker.
     pub fn marker(mut self, at: (f64, f64), label: &str, filled: bool) -> Self {
@@ -200,8 +216,8 @@ mod tests {
     #[test]
     fn line_plot_renders_svg_with_legend_and_data() {
         let p = LinePlot::new("t", "x", "y")
-            .add_colored("a & b", vec![(0.0, 0.0), (1.0, 1.0)], Style::Line, 0)
-            .add_colored("ref", vec![(0.0, 1.0), (1.0, 0.0)], Style::Reference, 1)
+            .line("a & b", vec![(0.0, 0.0), (1.0, 1.0)])
+            .add("ref", vec![(0.0, 1.0), (1.0, 0.0)], Style::Reference)
             .render("demo", "caption")
             .unwrap();
         assert!(p.svg.starts_with("<svg class=\"plot\""));
@@ -212,7 +228,7 @@ mod tests {
     #[test]
     fn empty_plot_is_an_error() {
         let e = LinePlot::new("t", "x", "y")
-            .add_colored("a", vec![(f64::NAN, 1.0)], Style::Line, 0)
+            .line("a", vec![(f64::NAN, 1.0)])
             .render("demo", "c");
         assert!(matches!(e, Err(ReportError::BadData { .. })));
     }

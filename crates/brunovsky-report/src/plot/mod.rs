@@ -58,9 +58,12 @@ type Chart<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64
 
 /// Where the legend goes.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[allow(dead_code)] // all four corners, whether or not a section uses each today
 pub enum Legend {
     /// Upper right corner of the plotting area.
     UpperRight,
+    /// Lower right corner.
+    LowerRight,
     /// Upper left corner.
     UpperLeft,
     /// Lower left corner.
@@ -71,6 +74,7 @@ impl Legend {
     fn position(self) -> SeriesLabelPosition {
         match self {
             Legend::UpperRight => SeriesLabelPosition::UpperRight,
+            Legend::LowerRight => SeriesLabelPosition::LowerRight,
             Legend::UpperLeft => SeriesLabelPosition::UpperLeft,
             Legend::LowerLeft => SeriesLabelPosition::LowerLeft,
         }

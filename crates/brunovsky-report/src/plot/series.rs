@@ -11,6 +11,7 @@ const MAX_DRAWN: usize = 800;
 
 /// How a series is drawn.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[allow(dead_code)] // the plot vocabulary, whether or not a section uses each style today
 pub enum Style {
     /// A solid line, 2 px.
     Line,
@@ -18,6 +19,8 @@ pub enum Style {
     Reference,
     /// A dashed look, drawn as a thin line with dots at the data points.
     Thin,
+    /// Markers only (a scatter).
+    Points,
 }
 
 /// One named series of `(x, y)` points. Non-finite points break the line.
@@ -45,29 +48,44 @@ pub(super) fn draw_series(
         Style::Line => color.stroke_width(2),
         Style::Reference => color.mix(0.3).stroke_width(7),
         Style::Thin => color.stroke_width(1),
+        Style::Points => color.filled(),
     };
     let labelled = !s.name.is_empty();
-    draw_polyline(chart, &s.points, style, xr, yr)?;
-    if s.style == Style::Thin {
-        let pts: Vec<_> = thin(&s.points)
-            .into_iter()
-            .filter(|&p| inside(p, xr, yr))
-            .collect();
-        let step = (pts.len() / 40).max(1);
-        chart
-            .draw_series(
-                pts.iter()
-                    .step_by(step)
-                    .map(|&p| Circle::new(p, 2, color.filled())),
-            )
-            .map_err(|e| e.to_string())?;
-    }
-    if labelled {
-        chart
-            .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())
-            .map_err(|e| e.to_string())?
-            .label(&s.name)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
+    match s.style {
+        Style::Points => {
+            let pts = thin(&s.points).into_iter().filter(|&p| inside(p, xr, yr));
+            let ann = chart
+                .draw_series(pts.map(|p| Circle::new(p, 3, style)))
+                .map_err(|e| e.to_string())?;
+            if labelled {
+                ann.label(&s.name)
+                    .legend(move |(x, y)| Circle::new((x + 8, y), 3, style));
+            }
+        }
+        _ => {
+            draw_polyline(chart, &s.points, style, xr, yr)?;
+            if s.style == Style::Thin {
+                let pts: Vec<_> = thin(&s.points)
+                    .into_iter()
+                    .filter(|&p| inside(p, xr, yr))
+                    .collect();
+                let step = (pts.len() / 40).max(1);
+                chart
+                    .draw_series(
+                        pts.iter()
+                            .step_by(step)
+                            .map(|&p| Circle::new(p, 2, color.filled())),
+                    )
+                    .map_err(|e| e.to_string())?;
+            }
+            if labelled {
+                chart
+                    .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())
+                    .map_err(|e| e.to_string())?
+                    .label(&s.name)
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
+            }
+        }
     }
     Ok(labelled)
 }
