@@ -96,6 +96,28 @@ pub(crate) fn monomial_bound(e: &Expr) -> usize {
     rec(e, &mut HashMap::default())
 }
 
+/// Whether a power with a negative integer exponent (a denominator) occurs anywhere in `e`,
+/// function arguments included. One pass over the DAG.
+///
+/// Without one, the rational normal form of `e` is its expansion over the denominator 1: the
+/// rationalizer runs the same products as the expander (a sum's terms times the cofactor 1,
+/// a function's argument expanded again), so [`Expr::simplify_within`] takes the expansion
+/// instead of building it twice.
+pub(crate) fn has_denominator(e: &Expr) -> bool {
+    fn rec(e: &Expr, seen: &mut rustc_hash::FxHashSet<usize>) -> bool {
+        if !seen.insert(e.ptr()) {
+            return false;
+        }
+        match e.node() {
+            Node::Add(v) | Node::Mul(v) => v.iter().any(|t| rec(t, seen)),
+            Node::Pow(b, k) => (k.is_integer() && k.is_negative()) || rec(b, seen),
+            Node::Func(_, a) => rec(a, seen),
+            Node::Rat(_) | Node::Float(_) | Node::Pi | Node::Sym(_) => false,
+        }
+    }
+    rec(e, &mut rustc_hash::FxHashSet::default())
+}
+
 /// Takes `n` products from the running budget; `false` (and the budget marked exceeded)
 /// when there are not that many left.
 fn spend(n: usize) -> bool {
@@ -750,12 +772,21 @@ impl Expr {
         }
         // the rational normal form expands its numerator at least as far as `expand` does:
         // when the expansion does not fit, neither does it
-        match within_budget(budget, || self.expand()) {
-            Some(ex) => consider(ex),
+        let ex = match within_budget(budget, || self.expand()) {
+            Some(ex) => ex,
             None => return best,
-        }
-        let Some(r) = within_budget(budget, || Rationalizer::new(false).run(self)) else {
-            return best;
+        };
+        consider(ex.clone());
+        let r = if has_denominator(self) {
+            let Some(r) = within_budget(budget, || Rationalizer::new(false).run(self)) else {
+                return best;
+            };
+            r
+        } else {
+            Ratio {
+                num: ex,
+                den: Expr::one(),
+            }
         };
         let den_inv = Expr::pow_rat(&r.den, Rational::MINUS_ONE);
         consider(Expr::product([r.num.clone(), den_inv.clone()]));
@@ -778,5 +809,78 @@ impl Expr {
             }
         }
         best
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Rationalizer, has_denominator};
+    use crate::expr::{Expr, Rational};
+    use crate::zero::SplitMix64;
+
+    /// A seeded random expression of sums, products, small powers, sin and cos over three
+    /// symbols; with `denominators`, also negative powers.
+    fn random(rng: &mut SplitMix64, depth: u32, denominators: bool) -> Expr {
+        let pick = |rng: &mut SplitMix64, n: u64| rng.next_u64() % n;
+        if depth == 0 || pick(rng, 4) == 0 {
+            return match pick(rng, 4) {
+                0 => Expr::from_rational(
+                    Rational::new(pick(rng, 7) as i128 - 3, 1 + pick(rng, 4) as i128)
+                        .expect("nonzero denominator"),
+                ),
+                k => Expr::sym(["x1", "x2", "x3"][k as usize - 1]),
+            };
+        }
+        let a = random(rng, depth - 1, denominators);
+        let b = random(rng, depth - 1, denominators);
+        match pick(rng, if denominators { 7 } else { 6 }) {
+            0 | 1 => a + b,
+            2 | 3 => a * b,
+            4 => a.powi(1 + pick(rng, 3) as i64),
+            5 => {
+                if pick(rng, 2) == 0 {
+                    (a + b).sin()
+                } else {
+                    (a * b).cos()
+                }
+            }
+            _ => a * (b + Expr::int(2)).powi(-1),
+        }
+    }
+
+    #[test]
+    fn without_a_denominator_the_rational_normal_form_is_the_expansion() {
+        // what simplify_within relies on when it skips the rationalizer: on 400 seeded
+        // denominator-free expressions the rationalizer returns the expansion over 1
+        let mut rng = SplitMix64::new(0xDE40);
+        let mut checked = 0;
+        for _ in 0..400 {
+            let e = random(&mut rng, 4, false);
+            assert!(!has_denominator(&e), "{e}");
+            let r = Rationalizer::new(false).run(&e);
+            assert_eq!(r.den, Expr::one(), "{e}");
+            assert_eq!(r.num, e.expand(), "{e}");
+            checked += 1;
+        }
+        assert_eq!(checked, 400);
+    }
+
+    #[test]
+    fn denominators_are_found_inside_function_arguments() {
+        let x = Expr::sym("x1");
+        assert!(has_denominator(&(x.clone() + Expr::int(1)).powi(-1)));
+        assert!(has_denominator(
+            &(x.clone() * (x.clone() + Expr::int(1)).powi(-2)).sin()
+        ));
+        assert!(
+            !has_denominator(&(x.clone() / Expr::int(3)).cos()),
+            "a rational coefficient is not one"
+        );
+        assert!(!has_denominator(&x.clone().powi(3)));
+        let mut rng = SplitMix64::new(0xDE41);
+        let with = (0..200)
+            .filter(|_| has_denominator(&random(&mut rng, 4, true)))
+            .count();
+        assert!(with > 20, "the generator makes denominators: {with} of 200");
     }
 }

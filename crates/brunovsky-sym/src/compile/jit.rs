@@ -175,7 +175,12 @@ impl NativeProgram {
     /// fails (the interpreter still evaluates `prog`; [`super::FastProgram`] falls back to it).
     pub fn new(prog: &Compiled) -> Result<Self, SymError> {
         let mut flags = settings::builder();
+        // Cranelift's IR verifier checks what this module emits; the debug builds (every test)
+        // run it, a release build skips it: it was 28 % of compile time (callgrind, 5 programs
+        // of the 5-state trig chain)
+        let verify = if cfg!(debug_assertions) { "true" } else { "false" };
         for (k, v) in [
+            ("enable_verifier", verify),
             ("opt_level", "speed"),
             ("use_colocated_libcalls", "false"),
             ("is_pic", "false"),
