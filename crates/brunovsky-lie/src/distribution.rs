@@ -268,13 +268,12 @@ impl Distribution {
         );
         let undefined_count = undefined.len();
         let (row_scale, col_scale) = equilibration_scales(&mats);
-        let mut ranks = vec![];
-        for (x, rows) in pts.iter().zip(&mats) {
-            ranks.push(PointRank {
+        let ranks = per_point(&pts, &mats, |x, rows| {
+            Ok(PointRank {
                 x: x.clone(),
                 info: numeric_rank_scaled(rows, &row_scale, &col_scale, tol).map_err(|e| at_point(e, x))?,
-            });
-        }
+            })
+        })?;
         let max_rank = ranks.iter().map(|r| r.info.rank).max().unwrap_or(0);
         let symbolic = self.symbolic_rank();
         let generic_rank = symbolic.rank.unwrap_or(max_rank);
@@ -454,7 +453,6 @@ impl Distribution {
         nf.expect_evaluations(sample.points.len());
         let mut failing_points = vec![];
         let mut singular_points = vec![];
-        let mut ranks = vec![];
         let (mats, pts, undefined) = split_finite(
             sample
                 .points
@@ -464,13 +462,13 @@ impl Distribution {
         let undefined_count = undefined.len();
         // one scaling for Delta and Delta with its brackets (rows shared, columns per field)
         let (row_scale, col_scale) = equilibration_scales(&mats);
-        for (x, rows) in pts.iter().zip(&mats) {
+        let ranks = per_point(&pts, &mats, |x, rows| {
             let d_rows: Vec<Vec<f64>> = rows.iter().map(|r| r[..k].to_vec()).collect();
             let d =
                 numeric_rank_scaled(&d_rows, &row_scale, &col_scale[..k], tol).map_err(|e| at_point(e, x))?;
             let a = numeric_rank_scaled(rows, &row_scale, &col_scale, tol).map_err(|e| at_point(e, x))?;
-            ranks.push((x.clone(), d, a));
-        }
+            Ok((x.clone(), d, a))
+        })?;
         let generic = symbolic
             .rank
             .unwrap_or_else(|| ranks.iter().map(|(_, d, _)| d.rank).max().unwrap_or(0));
@@ -632,6 +630,30 @@ fn split_finite(it: impl Iterator<Item = (Vec<f64>, Vec<Vec<f64>>)>) -> Split {
         }
     }
     (mats, pts, bad)
+}
+
+/// Sample passes with at least this many points decide their per-point ranks on rayon's
+/// pool; smaller ones stay on the calling thread.
+pub(crate) const PARALLEL_POINTS: usize = 256;
+
+/// `f(x, rows)` for every sample point and its evaluated matrix, in order. The points are
+/// independent (each is one or two SVDs), so a pass of [`PARALLEL_POINTS`] or more runs on
+/// rayon's pool; the results, and the first error in point order, are the same either way.
+pub(crate) fn per_point<T: Send>(
+    pts: &[Vec<f64>],
+    mats: &[Vec<Vec<f64>>],
+    f: impl Fn(&Vec<f64>, &Vec<Vec<f64>>) -> Result<T, LieError> + Sync,
+) -> Result<Vec<T>, LieError> {
+    use rayon::prelude::*;
+    let results: Vec<Result<T, LieError>> = if pts.len() >= PARALLEL_POINTS {
+        pts.par_iter()
+            .zip(mats.par_iter())
+            .map(|(x, m)| f(x, m))
+            .collect()
+    } else {
+        pts.iter().zip(mats).map(|(x, m)| f(x, m)).collect()
+    };
+    results.into_iter().collect()
 }
 
 /// Evaluates `k` concatenated columns of length `n` and returns the rows.
