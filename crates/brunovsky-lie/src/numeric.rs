@@ -208,8 +208,11 @@ const JACOBI_SVD_UP_TO: usize = 16;
 /// $|b_i \cdot b_j| \le \varepsilon \|b_i\| \|b_j\|$; the singular values are then the
 /// column norms. One-sided Jacobi computes every singular value to high relative accuracy
 /// (Demmel & Veselić 1992), so rank decisions near the threshold are no worse than a
-/// bidiagonal SVD's. `None` when the rotations have not converged after 60 sweeps (they
-/// converge quadratically; 5 to 10 sweeps in practice) or an entry is not finite.
+/// bidiagonal SVD's. When the columns are at least [`QR_PRECONDITION_RATIO`] times longer
+/// than there are columns, a Householder QR with column pivoting first reduces them to the
+/// `p x p` triangle $R$ (Drmač & Veselić 2008), whose singular values are those of $B$, and the
+/// rows of $R$ are rotated instead. `None` when the rotations have not converged after 60
+/// sweeps (they converge quadratically; 4 to 7 sweeps in practice) or an entry is not finite.
 pub(crate) fn jacobi_singular_values(
     rows: &[Vec<f64>],
     row_scale: &[f64],
@@ -239,6 +242,11 @@ pub(crate) fn jacobi_singular_values(
     for v in &mut b {
         *v /= big;
     }
+    let (mut b, q) = if q >= QR_PRECONDITION_RATIO * p {
+        (triangle_transposed(&mut b, p, q), p)
+    } else {
+        (b, q)
+    };
     let eps = f64::EPSILON * q.max(p) as f64;
     let mut converged = false;
     for _sweep in 0..60 {
@@ -292,6 +300,64 @@ pub(crate) fn jacobi_singular_values(
             .map(|col| col.iter().map(|v| v * v).sum::<f64>().sqrt() * big)
             .collect(),
     )
+}
+
+/// [`jacobi_singular_values`] first reduces `p` columns of length `q` to a `p x p` triangle
+/// when `q` is at least this many times `p`: the rotations then work on vectors of `p`
+/// entries instead of `q`. Below that the QR costs about what it saves (callgrind: at `q = 2p`,
+/// the 5-state trig chain's 5 x 10 involutivity matrices, 1 % more instructions in all; at
+/// `q = 3p`, the 7-state pendulum chain's 7 x 21, 6 % fewer).
+const QR_PRECONDITION_RATIO: usize = 3;
+
+/// Householder QR with column pivoting of the `q x p` matrix whose column `c` is
+/// `b[c * q..(c + 1) * q]` (`q >= p`; `b` is overwritten): returns the columns of $R^T$,
+/// column `k` at `[k * p..(k + 1) * p]` holding row `k` of $R$ (zeros left of the diagonal).
+/// At step `k` the remaining column of largest norm is brought to position `k`. The singular
+/// values of $R^T$ are those of the matrix (Householder QR is backward stable).
+fn triangle_transposed(b: &mut [f64], p: usize, q: usize) -> Vec<f64> {
+    let mut r = vec![0.0; p * p];
+    let mut order: Vec<usize> = (0..p).collect();
+    let mut v = vec![0.0; q];
+    for k in 0..p {
+        // pivot: the remaining column with the largest norm of entries k..q
+        let norm2 = |c: usize, b: &[f64]| b[c * q + k..(c + 1) * q].iter().map(|t| t * t).sum::<f64>();
+        let (mut best, mut best_n) = (k, norm2(order[k], b));
+        for (j, &c) in order.iter().enumerate().skip(k + 1) {
+            let nj = norm2(c, b);
+            if nj > best_n {
+                (best, best_n) = (j, nj);
+            }
+        }
+        order.swap(k, best);
+        // the rows of R above k hold their entries by column position: swap those too
+        for i in 0..k {
+            r.swap(i * p + k, i * p + best);
+        }
+        let ck = order[k];
+        let norm = best_n.sqrt();
+        if norm == 0.0 {
+            // every remaining column is zero below row k: R is zero from row k on
+            break;
+        }
+        // reflector v = x - alpha e_k with alpha = -sign(x_k) ||x||: no cancellation
+        let x = &b[ck * q + k..(ck + 1) * q];
+        let alpha = if x[0] >= 0.0 { -norm } else { norm };
+        let v = &mut v[..q - k];
+        v.copy_from_slice(x);
+        v[0] -= alpha;
+        let vv: f64 = v.iter().map(|t| t * t).sum();
+        r[k * p + k] = alpha;
+        for (j, &c) in order.iter().enumerate().skip(k + 1) {
+            let col = &mut b[c * q + k..(c + 1) * q];
+            let dot: f64 = v.iter().zip(col.iter()).map(|(a, y)| a * y).sum();
+            let f = 2.0 * dot / vv;
+            for (y, a) in col.iter_mut().zip(v.iter()) {
+                *y -= f * a;
+            }
+            r[k * p + j] = col[0];
+        }
+    }
+    r
 }
 
 /// Row and column scales that equilibrate a family of matrices (the values of
