@@ -43,7 +43,7 @@ use std::fmt::Write as _;
 use std::hint::black_box;
 use std::time::Instant;
 
-use brunovsky::control::feedback::AffineDynamics;
+use brunovsky::control::AffineDynamics;
 use brunovsky::lie;
 use brunovsky::ode::Rhs;
 use brunovsky::sym::{Evaluate, Expr, FastProgram, NativeProgram};
@@ -248,7 +248,7 @@ fn main() {
     if want("rust_jit_compile_family") {
         // native compilation of the closed loop (LinearizedLoop's fused program) of two members
         // of the scaling families, the largest programs a quick run derives
-        use brunovsky::control::feedback::{FeedbackLinearizingController, LinearizedLoop};
+        use brunovsky::control::{FeedbackLinearizingController, LinearizedLoop};
         use brunovsky::plants::families::{Family, load_family};
         for family in [Family::TrigChain, Family::PolyChain] {
             const N: usize = 8;
@@ -581,7 +581,7 @@ fn main() {
     // One RMRC run (ode45 mode, tspan = 0:0.1:20) per method, both examples of the slides (info:
     // the per-method bench lives in brunovsky-control's own criterion bench).
     if want("rust_rmrc") {
-        use brunovsky::control::rmrc::{RmrcMethod, rmrc_run, slides::EXAMPLES};
+        use brunovsky::control::{RmrcMethod, rmrc_run, slides::EXAMPLES};
         let arm = brunovsky::plants::TwoLinkArm::default();
         let tspan = brunovsky::ode::colon(0.0, 0.1, 20.0).expect("a tspan");
         let solver = brunovsky::ode::DormandPrince45::ode45();

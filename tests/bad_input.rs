@@ -12,15 +12,15 @@
 use std::collections::{BTreeMap, HashMap};
 use std::f64::consts::FRAC_PI_2;
 
+use brunovsky::control::ComputedTorque;
+use brunovsky::control::Constant;
 use brunovsky::control::ControlError;
-use brunovsky::control::computed_torque::ComputedTorque;
-use brunovsky::control::feedback::{FeedbackLinearizingController, compare_with_linear_model};
-use brunovsky::control::lyapunov::SearchBox;
-use brunovsky::control::poles::{Complex64, chain_gains};
-use brunovsky::control::quadratic::{EscapeOptions, open_loop};
-use brunovsky::control::rmrc::{RmrcController, RmrcMethod, RmrcOptions, rmrc_run};
-use brunovsky::control::sim::{sample_instants, simulate_sampled};
-use brunovsky::control::trajectory::Constant;
+use brunovsky::control::SearchBox;
+use brunovsky::control::{Complex64, chain_gains};
+use brunovsky::control::{EscapeOptions, open_loop};
+use brunovsky::control::{FeedbackLinearizingController, compare_with_linear_model};
+use brunovsky::control::{RmrcController, RmrcMethod, RmrcOptions, rmrc_run};
+use brunovsky::control::{sample_instants, simulate_sampled};
 use brunovsky::lie::{
     ControlAffine, FeedbackLinearization, LieError, NewtonOptions, RankTolerance, Region, Verdict,
     check_linearizability, numeric_rank, relative_degree,

@@ -20,8 +20,8 @@ use std::collections::{BTreeMap, HashMap};
 use std::sync::LazyLock;
 
 use brunovsky::control::ControlError;
-use brunovsky::control::rmrc::{RmrcMethod, rmrc_run};
-use brunovsky::control::sweep::{Shard, SweepRow, rmrc_grid, rmrc_sweep};
+use brunovsky::control::{RmrcMethod, rmrc_run};
+use brunovsky::control::{Shard, SweepRow, rmrc_grid, rmrc_sweep};
 use brunovsky::lie::{ControlAffine, FeedbackLinearization, NewtonOptions, RankTolerance, numeric_rank};
 use brunovsky::ode::{Dop853, DormandPrince45, Integrator, Rk4, Solution, colon};
 use brunovsky::plants::dual::Dual;
@@ -732,7 +732,7 @@ proptest! {
 // ---------------------------------------------------------------- order-independent sweeps
 
 /// RMRC points: three laws, four starts (one singular for J^-1), three targets (one unreachable).
-static POINTS: LazyLock<Vec<brunovsky::control::sweep::RmrcPoint>> = LazyLock::new(|| {
+static POINTS: LazyLock<Vec<brunovsky::control::RmrcPoint>> = LazyLock::new(|| {
     rmrc_grid(
         &[
             RmrcMethod::JacobianInverse,
@@ -755,15 +755,13 @@ static POINTS: LazyLock<Vec<brunovsky::control::sweep::RmrcPoint>> = LazyLock::n
 });
 
 /// Rows keyed by the point, the metrics in full (Debug prints every f64 exactly).
-fn keyed(rows: &[SweepRow<brunovsky::control::sweep::RmrcPoint>]) -> BTreeMap<String, String> {
+fn keyed(rows: &[SweepRow<brunovsky::control::RmrcPoint>]) -> BTreeMap<String, String> {
     rows.iter()
         .map(|r| (r.point.csv_fields(), format!("{:?}", r.metrics)))
         .collect()
 }
 
-fn sweep(
-    points: &[brunovsky::control::sweep::RmrcPoint],
-) -> Vec<SweepRow<brunovsky::control::sweep::RmrcPoint>> {
+fn sweep(points: &[brunovsky::control::RmrcPoint]) -> Vec<SweepRow<brunovsky::control::RmrcPoint>> {
     let tspan = colon(0.0, 0.1, 5.0).unwrap();
     rmrc_sweep(
         &TwoLinkArm::default(),

@@ -12,7 +12,7 @@
 //! `benches/compare/flexjoint.py`).
 #![allow(dead_code)]
 
-use brunovsky::control::feedback::{FeedbackLinearizingController, FusedLinearizedLoop, LinearizedLoop};
+use brunovsky::control::{FeedbackLinearizingController, FusedLinearizedLoop, LinearizedLoop};
 use brunovsky::lie::{self, ControlAffine, FeedbackLinearization};
 use brunovsky::ode::{DormandPrince45, Integrator, Rhs};
 use brunovsky::plants::FlexibleJoint;

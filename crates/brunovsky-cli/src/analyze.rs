@@ -2,7 +2,7 @@
 
 use std::collections::HashMap;
 
-use brunovsky_control::lyapunov::Stability;
+use brunovsky_control::Stability;
 use brunovsky_lie::{ControlAffine, Derivation, FailReason, Region, Verdict, ZeroDynamics};
 use brunovsky_sym::{Expr, Symbol};
 use serde_json::{Value, json};
@@ -407,7 +407,7 @@ pub fn json_of(d: &Derivation) -> Value {
         "relative_degree_undefined_at": d.relative_degree.as_ref().map(|r| r.undefined_at.clone()),
         "T": t.map(|t| exprs_json(&t.t)),
         "alpha": t.map(|t| expr_json(&t.alpha)),
-        "alpha_expanded": t.and_then(|t| t.alpha.expand_within(brunovsky_lie::derivation::EXPANDED_ALPHA_BUDGET)).map(|e| e.to_text()),
+        "alpha_expanded": t.and_then(|t| t.alpha.expand_within(brunovsky_lie::EXPANDED_ALPHA_BUDGET)).map(|e| e.to_text()),
         "beta": t.map(|t| expr_json(&t.beta)),
         "Tinv": t.and_then(|t| t.inverse.as_ref()).map(|inv| exprs_json(&inv.x)),
         "Tinv_z": t.and_then(|t| t.inverse.as_ref()).map(|inv| inv.z.iter().map(|s| s.name()).collect::<Vec<_>>()),
@@ -517,12 +517,12 @@ fn io_part(d: &Derivation, region: &Region) -> Option<IoPart> {
                         d.system.params.clone(),
                     );
                     match zsys.map_err(CliError::from).and_then(|zs| {
-                        brunovsky_control::lyapunov::linearize_at(
+                        brunovsky_control::linearize_at(
                             &zs,
                             &eta_e,
                             &[],
                             1e-10,
-                            brunovsky_control::lyapunov::DEFAULT_ZERO_RTOL,
+                            brunovsky_control::DEFAULT_ZERO_RTOL,
                         )
                         .map_err(CliError::from)
                     }) {
@@ -686,13 +686,12 @@ fn analyze_mimo(sys: &ControlAffine, base: &[Option<(f64, f64)>], o: &AnalyzeOpt
                 .enumerate()
                 .map(|(i, row)| values_json(row, &b, &format!("M[{i}]"), &mut undefined))
                 .collect();
-            let acc_rows: Vec<Value> =
-                brunovsky_lie::distribution::Distribution::new(sys, acc.fields.clone())?
-                    .matrix()
-                    .iter()
-                    .enumerate()
-                    .map(|(i, row)| values_json(row, &b, &format!("accessibility[{i}]"), &mut undefined))
-                    .collect();
+            let acc_rows: Vec<Value> = brunovsky_lie::Distribution::new(sys, acc.fields.clone())?
+                .matrix()
+                .iter()
+                .enumerate()
+                .map(|(i, row)| values_json(row, &b, &format!("accessibility[{i}]"), &mut undefined))
+                .collect();
             let mut v = json!({
                 "x": x,
                 "M": m,
@@ -940,10 +939,10 @@ fn mimo_part(
 }
 
 /// An expression for a person: its text, or `<N DAG nodes>` when longer than
-/// `brunovsky_lie::derivation::SHOW_CHARS` (the convention of the one-input analysis).
+/// `brunovsky_lie::SHOW_CHARS` (the convention of the one-input analysis).
 fn show_expr(e: &Expr) -> String {
-    if e.node_count_exceeds(2 * brunovsky_lie::derivation::SHOW_CHARS)
-        || brunovsky_sym::text_exceeds(e, brunovsky_lie::derivation::SHOW_CHARS)
+    if e.node_count_exceeds(2 * brunovsky_lie::SHOW_CHARS)
+        || brunovsky_sym::text_exceeds(e, brunovsky_lie::SHOW_CHARS)
     {
         format!("<{} DAG nodes>", e.node_count())
     } else {

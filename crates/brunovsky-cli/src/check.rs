@@ -15,10 +15,10 @@ use crate::analyze::region_for;
 use crate::error::{CliError, Result};
 use crate::util::{Format, load};
 
-pub use brunovsky_control::claims::ClaimResult;
-use brunovsky_control::claims::{ClaimParams, ClaimsFile};
+pub use brunovsky_control::ClaimResult;
+use brunovsky_control::{ClaimParams, ClaimsFile};
 
-/// Checks every claim ([`brunovsky_control::claims::check_claims`] over the
+/// Checks every claim ([`brunovsky_control::check_claims`] over the
 /// default region, 32 seeded samples); returns the results in file order.
 pub fn check_claims(
     system: &str,
@@ -43,9 +43,7 @@ pub fn check_claims(
     } else {
         ClaimParams::Symbolic
     };
-    Ok(brunovsky_control::claims::check_claims(
-        &sys, &file, params, &region,
-    )?)
+    Ok(brunovsky_control::check_claims(&sys, &file, params, &region)?)
 }
 
 /// Renders the results; the exit status is 1 when any claim differs.

@@ -1,7 +1,7 @@
 //! `brunovsky codegen`: the derived controller `u(x)`, `T(x)` and the plant's `f`, `g` as
-//! self-contained C99 or `no_std` Rust source (`brunovsky_control::codegen::generate`).
+//! self-contained C99 or `no_std` Rust source (`brunovsky_control::generate`).
 
-use brunovsky_control::codegen::{CodegenOptions, Placement, generate, is_c_identifier};
+use brunovsky_control::{CodegenOptions, Placement, generate, is_c_identifier};
 use brunovsky_sym::Lang;
 
 use crate::args;

@@ -1,7 +1,7 @@
 //! `brunovsky linearize`: equilibria in a box, Jacobians, eigenvalues and
 //! Lyapunov's indirect verdicts.
 
-use brunovsky_control::lyapunov::{
+use brunovsky_control::{
     CertifiedEquilibria, CertifyOptions, DEFAULT_ZERO_RTOL, Equilibrium, EquilibriumSearch, SearchBox,
     Stability, Unresolved, certify_equilibria, find_equilibria, linearize_at,
 };

@@ -1,7 +1,7 @@
 //! `brunovsky rmrc`: one resolved-motion-rate-control run on the kinematic
 //! two-link arm `q' = u`.
 
-use brunovsky_control::rmrc::{RmrcMethod, RmrcRun, rmrc_run};
+use brunovsky_control::{RmrcMethod, RmrcRun, rmrc_run};
 use brunovsky_plants::TwoLinkArm;
 use nalgebra::Vector2;
 use serde_json::json;

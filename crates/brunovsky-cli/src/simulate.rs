@@ -1,8 +1,8 @@
 //! `brunovsky simulate`: the feedback-linearized closed loop of a system file,
 //! beside its linear model, with the check `max |T(x(t)) - z(t)|`.
 
-use brunovsky_control::feedback::{FeedbackLinearizingController, compare_with_linear_model};
-use brunovsky_control::poles::Complex64;
+use brunovsky_control::Complex64;
+use brunovsky_control::{FeedbackLinearizingController, compare_with_linear_model};
 use brunovsky_lie::ControlAffine;
 use brunovsky_sym::Expr;
 use nalgebra::SVector;
@@ -176,7 +176,7 @@ fn run_n<const N: usize>(o: &SimulateOpts<'_>, sys: &ControlAffine, h: &Expr) ->
     // the decimals meant: t_end = 7.8 in 78 steps gives 0.1, 0.2, ..., not 0.30000000000000004
     let times = brunovsky_ode::decimal_linspace(0.0, o.t_end, steps + 1);
     let lin = brunovsky_lie::FeedbackLinearization::new(sys, h)?;
-    let k = brunovsky_control::poles::chain_gains(&poles)?;
+    let k = brunovsky_control::chain_gains(&poles)?;
     let ctrl =
         FeedbackLinearizingController::<N>::new(&lin, SVector::<f64, N>::from_column_slice(k.as_slice()))?;
     if let Some(w) = unstable_poles_warning(&poles) {

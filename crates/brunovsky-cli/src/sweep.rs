@@ -3,14 +3,14 @@
 //! progress bar on stderr.
 //!
 //! Beyond one machine: `--shard auto` takes the shard from the scheduler's
-//! array variables ([`brunovsky_control::sweep::scheduler_shard`]); `-o FILE`
+//! array variables ([`brunovsky_control::scheduler_shard`]); `-o FILE`
 //! writes the table atomically behind a header naming the sweep (a hash of
 //! everything that determines its rows), the shard and the count; `sweep merge`
 //! joins the shards of one sweep into the file the unsharded `-o` run writes.
 
 use std::path::Path;
 
-use brunovsky_control::sweep::{
+use brunovsky_control::{
     Shard, ShardMode, ShardTable, SweepDefinition, TableFormat, configuration_grid, linspace, merge_shards,
     point_seed, rmrc_grid, rmrc_sweep, scheduler_shard, write_atomic,
 };
@@ -229,7 +229,7 @@ pub fn run(o: &SweepOpts<'_>) -> Result<String> {
             }
             s
         }
-        _ => brunovsky_control::sweep::rmrc_csv(&rows),
+        _ => brunovsky_control::rmrc_csv(&rows),
     };
     let labels: Vec<String> = methods.iter().map(|m| m.label()).collect();
     let flat_targets: Vec<f64> = targets.iter().flat_map(|t| [t[0], t[1]]).collect();
@@ -342,7 +342,7 @@ pub struct PoleSweepOpts<'a> {
 /// One run of a pole sweep.
 struct PoleRow {
     scale: f64,
-    poles: Vec<brunovsky_control::poles::Complex64>,
+    poles: Vec<brunovsky_control::Complex64>,
     converged: bool,
     settling_time: Option<f64>,
     peak_u: f64,
@@ -358,7 +358,7 @@ fn pole_sweep_n<const N: usize>(
     sys: &brunovsky_lie::ControlAffine,
     h: &brunovsky_sym::Expr,
 ) -> Result<PoleSweep> {
-    use brunovsky_control::feedback::{FeedbackLinearizingController, LinearizedLoop};
+    use brunovsky_control::{FeedbackLinearizingController, LinearizedLoop};
     use brunovsky_ode::Integrator;
     let x0 = nalgebra::SVector::<f64, N>::from_column_slice(&args::vector_n("--x0", o.x0, N)?);
     // real or complex-conjugate poles, as `simulate` takes them
@@ -369,7 +369,7 @@ fn pole_sweep_n<const N: usize>(
             format!("expected {N} poles (one per state), got {}", base.len()),
         ));
     }
-    brunovsky_control::poles::check_conjugate_symmetry(&base)
+    brunovsky_control::check_conjugate_symmetry(&base)
         .map_err(|e| CliError::arg("--poles", e.to_string()))?;
     if let Some(w) = crate::simulate::unstable_poles_warning(&base) {
         eprintln!("brunovsky: warning: {w}");
@@ -405,10 +405,10 @@ fn pole_sweep_n<const N: usize>(
         .build()
         .map_err(|e| CliError::arg("--threads", format!("cannot start {} threads: {e}", o.threads)))?;
     let rows = with_solver!(o.solver, |s| pool.install(|| {
-        brunovsky_control::sweep::par_sweep(&scales, shard, Some(&tick), |_, &scale| {
+        brunovsky_control::par_sweep(&scales, shard, Some(&tick), |_, &scale| {
             let poles: Vec<_> = base.iter().map(|p| p * scale).collect();
             let run = || -> std::result::Result<(Option<f64>, f64, f64), String> {
-                let k = brunovsky_control::poles::chain_gains(&poles).map_err(|e| e.to_string())?;
+                let k = brunovsky_control::chain_gains(&poles).map_err(|e| e.to_string())?;
                 let ctrl = FeedbackLinearizingController::<N>::new(
                     &lin,
                     nalgebra::SVector::<f64, N>::from_column_slice(k.as_slice()),
@@ -432,7 +432,7 @@ fn pole_sweep_n<const N: usize>(
                     .iter()
                     .zip(&sol.y)
                     .fold(0.0f64, |m, (t, x)| m.max(lp.control(*t, x).abs()));
-                let settle = brunovsky_control::sweep::settling_time(&sol.t, &err, o.band * z0);
+                let settle = brunovsky_control::settling_time(&sol.t, &err, o.band * z0);
                 Ok((settle, peak_u, *err.last().unwrap_or(&f64::NAN)))
             };
             match run() {

@@ -8,7 +8,7 @@ use std::process::{Child, Command, Output, Stdio};
 
 // every variable `--shard auto` reads: cleared in each child, so that a test
 // run inside a real array job sees only what the test sets
-use brunovsky_control::sweep::SCHEDULER_VARIABLES;
+use brunovsky_control::SCHEDULER_VARIABLES;
 
 /// 2 laws x 3 x 3 configurations x 2 targets = 36 runs.
 const RMRC: [&str; 9] = [

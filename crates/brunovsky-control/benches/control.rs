@@ -5,11 +5,11 @@
 
 use std::hint::black_box;
 
-use brunovsky_control::rmrc::{RmrcMethod, rmrc_run};
-use brunovsky_control::sweep::{
+use brunovsky_control::Quintic;
+use brunovsky_control::{RmrcMethod, rmrc_run};
+use brunovsky_control::{
     Shard, computed_torque_sweep, configuration_grid, linspace, rmrc_grid, rmrc_sweep, torque_grid,
 };
-use brunovsky_control::trajectory::Quintic;
 use brunovsky_ode::{DormandPrince45, colon};
 use brunovsky_plants::TwoLinkArm;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
@@ -17,7 +17,7 @@ use nalgebra::Vector2;
 
 /// The sweep fixture: J^-1, J_d^T and ESM (code) from a 4 x 4 grid of initial
 /// configurations to two targets, `tspan = 0:0.1:20`, ode45 mode: 96 runs.
-fn sweep_points() -> Vec<brunovsky_control::sweep::RmrcPoint> {
+fn sweep_points() -> Vec<brunovsky_control::RmrcPoint> {
     let q0s = configuration_grid(&linspace(-1.0, 1.0, 4), &linspace(0.4, 2.4, 4));
     let targets = [Vector2::new(0.0, 1.0), Vector2::new(1.0, 1.0)];
     rmrc_grid(

@@ -4,10 +4,8 @@
 //!
 //! Run: `cargo run -p brunovsky-control --example computed_torque`
 
-use brunovsky_control::computed_torque::{
-    ComputedTorque, error_dynamics, mass_error, simulate_computed_torque,
-};
-use brunovsky_control::trajectory::{Quintic, Sinusoid, Trajectory};
+use brunovsky_control::{ComputedTorque, error_dynamics, mass_error, simulate_computed_torque};
+use brunovsky_control::{Quintic, Sinusoid, Trajectory};
 use brunovsky_ode::{DormandPrince45, colon};
 use brunovsky_plants::TwoLinkArm;
 use nalgebra::{Vector2, Vector4};

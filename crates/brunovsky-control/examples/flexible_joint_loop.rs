@@ -9,7 +9,7 @@
 
 use std::f64::consts::PI;
 
-use brunovsky_control::feedback::{FeedbackLinearizingController, compare_with_linear_model};
+use brunovsky_control::{FeedbackLinearizingController, compare_with_linear_model};
 use brunovsky_ode::{Dop853, DormandPrince45, colon};
 use brunovsky_plants::FlexibleJoint;
 use nalgebra::Vector4;

@@ -4,8 +4,8 @@
 //!
 //! Run: `cargo run -p brunovsky-control --example rmrc_table`
 
-use brunovsky_control::rmrc::slides::{EXAMPLES, port_reference, published};
-use brunovsky_control::rmrc::{RmrcMethod, rmrc_run};
+use brunovsky_control::slides::{EXAMPLES, port_reference, published};
+use brunovsky_control::{RmrcMethod, rmrc_run};
 use brunovsky_ode::{DormandPrince45, colon};
 use brunovsky_plants::TwoLinkArm;
 

@@ -8,12 +8,12 @@
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use brunovsky_control::rmrc::RmrcMethod;
-use brunovsky_control::sweep::{
+use brunovsky_control::Quintic;
+use brunovsky_control::RmrcMethod;
+use brunovsky_control::{
     Shard, ShardMode, computed_torque_sweep, configuration_grid, linspace, rmrc_csv, rmrc_grid, rmrc_sweep,
     torque_csv, torque_grid,
 };
-use brunovsky_control::trajectory::Quintic;
 use brunovsky_ode::{DormandPrince45, colon};
 use brunovsky_plants::TwoLinkArm;
 use nalgebra::Vector2;

@@ -37,8 +37,8 @@
 //! # Examples
 //! A `build.rs` writes the controller of a system file into `OUT_DIR`:
 //! ```
-//! use brunovsky_control::codegen::{CodegenOptions, Placement, generate};
-//! use brunovsky_control::poles::Complex64;
+//! use brunovsky_control::{CodegenOptions, Placement, generate};
+//! use brunovsky_control::Complex64;
 //! use brunovsky_plants::FlexibleJoint;
 //! use brunovsky_sym::Lang;
 //! let sys = FlexibleJoint::default().control_affine();

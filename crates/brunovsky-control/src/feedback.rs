@@ -166,7 +166,7 @@ impl AffineDynamics {
 ///
 /// # Examples
 /// ```
-/// use brunovsky_control::feedback::FeedbackLinearizingController;
+/// use brunovsky_control::FeedbackLinearizingController;
 /// use brunovsky_plants::FlexibleJoint;
 /// let sys = FlexibleJoint::default().control_affine();
 /// let ctrl = FeedbackLinearizingController::<4>::with_poles(&sys, &sys.outputs[0], &[-1.0, -2.0, -3.0, -4.0]).unwrap();
@@ -399,7 +399,7 @@ impl<const N: usize> FeedbackLinearizingController<N> {
 
 /// The regulated closed loop as a symbolic system without inputs,
 /// $\dot x = f(x) + g(x)\,\big(\alpha(x) + \beta(x)\,k^\top T(x)\big)$, for
-/// Lyapunov's indirect method ([`crate::lyapunov`]) or printing. Its equilibrium
+/// Lyapunov's indirect method ([`crate::find_equilibria`]) or printing. Its equilibrium
 /// $T^{-1}(0)$ has the Jacobian eigenvalues of $A_c + B_c k^\top$ (the poles), since
 /// $T$ is a local diffeomorphism.
 ///
@@ -435,7 +435,7 @@ fn closed_loop_field(lin: &FeedbackLinearization, k: &[f64]) -> Result<Vec<Expr>
 ///
 /// # Examples
 /// ```
-/// use brunovsky_control::feedback::FusedLinearizedLoop;
+/// use brunovsky_control::FusedLinearizedLoop;
 /// use brunovsky_ode::Rhs;
 /// use brunovsky_plants::FlexibleJoint;
 /// let sys = FlexibleJoint::default().control_affine();
@@ -546,7 +546,7 @@ pub(crate) fn single_input_plant<const N: usize>(
 ///
 /// # Examples
 /// ```
-/// use brunovsky_control::feedback::{FeedbackLinearizingController, LinearizedLoop};
+/// use brunovsky_control::{FeedbackLinearizingController, LinearizedLoop};
 /// use brunovsky_ode::Rhs;
 /// use brunovsky_plants::FlexibleJoint;
 /// let sys = FlexibleJoint::default().control_affine();

@@ -22,8 +22,8 @@
 //! # Examples
 //! The pendulum with torque and output $y = \dot\theta$ ($r = 1$): $y \to y_d$ as $e^{-t}$.
 //! ```
-//! use brunovsky_control::feedback::ConstantOutput;
-//! use brunovsky_control::io_linearization::{IoLinearizingController, simulate_io};
+//! use brunovsky_control::ConstantOutput;
+//! use brunovsky_control::{IoLinearizingController, simulate_io};
 //! use brunovsky_ode::Dop853;
 //! use brunovsky_plants::Pendulum;
 //! use brunovsky_sym::Expr;

@@ -35,7 +35,7 @@
 //! The slides' pendulum with friction: equilibria $(k\pi, 0)$, hanging stable,
 //! upright unstable.
 //! ```
-//! use brunovsky_control::lyapunov::{SearchBox, EquilibriumSearch, Stability, find_equilibria};
+//! use brunovsky_control::{SearchBox, EquilibriumSearch, Stability, find_equilibria};
 //! use brunovsky_plants::Pendulum;
 //! let sys = Pendulum::default().control_affine();
 //! let bx = SearchBox::new(vec![(-4.0, 4.0), (-2.0, 2.0)]).unwrap();
@@ -51,14 +51,15 @@
 
 use std::collections::BTreeMap;
 
-use brunovsky_lie::numeric::JIT_AFTER_EVALUATIONS;
+use brunovsky_lie::JIT_AFTER_EVALUATIONS;
 use brunovsky_lie::{ControlAffine, LieError};
 use brunovsky_sym::{
     Compiled, Enclosure, Evaluate, Expr, FastProgram, Interval, IntervalProgram, Symbol, compile, jacobian,
 };
-use nalgebra::{Complex, DMatrix, DVector};
+use nalgebra::{DMatrix, DVector};
 
 use crate::error::ControlError;
+use crate::poles::Complex64;
 
 /// Default relative tolerance for "a real part at zero":
 /// $|\operatorname{Re}\lambda| \le 10^{-6}\,\|A\|_F$ counts as zero.
@@ -71,9 +72,6 @@ use crate::error::ControlError;
 /// decay rates of the plants studied here (the pendulum's $b/2m = 0.25$ against
 /// $\|A\|_F \approx 9.9$ is $2.5\cdot10^{-2}$).
 pub const DEFAULT_ZERO_RTOL: f64 = 1e-6;
-
-/// A complex eigenvalue.
-pub type Complex64 = Complex<f64>;
 
 /// An axis-aligned box $[l_1, u_1] \times \dots \times [l_n, u_n]$ in state
 /// space (state order of the system), each interval finite with $l_i \le u_i$.
@@ -92,7 +90,7 @@ impl SearchBox {
     ///
     /// # Examples
     /// ```
-    /// use brunovsky_control::lyapunov::SearchBox;
+    /// use brunovsky_control::SearchBox;
     /// assert!(SearchBox::new(vec![(-1.0, 1.0)]).is_ok());
     /// assert!(SearchBox::new(vec![(1.0, -1.0)]).is_err());
     /// assert!(SearchBox::new(vec![]).is_err());
@@ -167,7 +165,7 @@ pub enum Stability {
 ///
 /// # Examples
 /// ```
-/// use brunovsky_control::lyapunov::{Complex64, Stability, classify};
+/// use brunovsky_control::{Complex64, Stability, classify};
 /// let l = [Complex64::new(-1.0, 2.0), Complex64::new(-1.0, -2.0)];
 /// assert_eq!(classify(&l, 1e-6, 1.0), Stability::ExponentiallyStable);
 /// let l = [Complex64::new(0.0, 3.0), Complex64::new(0.0, -3.0)];
@@ -564,7 +562,7 @@ fn linearization(n: usize, x: &[f64], fj: &[f64], rtol: f64) -> Result<Equilibri
 ///
 /// # Examples
 /// ```
-/// use brunovsky_control::lyapunov::{Stability, linearize_at};
+/// use brunovsky_control::{Stability, linearize_at};
 /// use brunovsky_plants::Pendulum;
 /// let sys = Pendulum::default().control_affine();
 /// let eq = linearize_at(&sys, &[std::f64::consts::PI, 0.0], &[0.0], 1e-10, 1e-6).unwrap();
@@ -1139,7 +1137,7 @@ pub const MAX_UNRESOLVED_LISTED: usize = 32;
 ///
 /// # Examples
 /// ```
-/// use brunovsky_control::lyapunov::{CertifyOptions, SearchBox, certify_equilibria};
+/// use brunovsky_control::{CertifyOptions, SearchBox, certify_equilibria};
 /// use brunovsky_plants::Pendulum;
 /// let sys = Pendulum::default().control_affine();
 /// let bx = SearchBox::new(vec![(-10.0, 10.0), (-2.0, 2.0)]).unwrap();

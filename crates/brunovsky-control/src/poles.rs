@@ -34,7 +34,7 @@ use nalgebra::{Complex, DMatrix, DVector, RowDVector, SMatrix, SVector};
 
 use crate::error::ControlError;
 
-/// Complex number type used for poles (re-exported from nalgebra / num-complex).
+/// A complex number in double precision: poles and eigenvalues (num-complex's `Complex<f64>`, as nalgebra re-exports it).
 pub type Complex64 = Complex<f64>;
 
 /// Default relative tolerance for the controllability rank decision: a singular
@@ -64,7 +64,7 @@ pub const CONJUGATE_RTOL: f64 = 1e-9;
 ///
 /// # Examples
 /// ```
-/// use brunovsky_control::poles::{monic_poly_from_roots, Complex64};
+/// use brunovsky_control::{monic_poly_from_roots, Complex64};
 /// let p: Vec<Complex64> = [-1.0, -2.0].iter().map(|&r| Complex64::new(r, 0.0)).collect();
 /// assert_eq!(monic_poly_from_roots(&p).unwrap(), vec![2.0, 3.0]); // s^2 + 3 s + 2
 /// ```
@@ -137,7 +137,7 @@ pub fn check_conjugate_symmetry(poles: &[Complex64]) -> Result<(), ControlError>
 ///
 /// # Examples
 /// ```
-/// use brunovsky_control::poles::{chain_gains, Complex64};
+/// use brunovsky_control::{chain_gains, Complex64};
 /// let p: Vec<Complex64> = [-1.0, -2.0, -3.0, -4.0].iter().map(|&r| Complex64::new(r, 0.0)).collect();
 /// assert_eq!(chain_gains(&p).unwrap().as_slice(), &[-24.0, -50.0, -35.0, -10.0]);
 /// ```
@@ -274,7 +274,7 @@ pub fn singular_values(m: &DMatrix<f64>, what: &str) -> Result<Vec<f64>, Control
 ///
 /// # Examples
 /// ```
-/// use brunovsky_control::poles::{ackermann, Complex64};
+/// use brunovsky_control::{ackermann, Complex64};
 /// use nalgebra::{DMatrix, DVector};
 /// // double integrator: x1' = x2, x2' = u; poles -1 +- i  ->  s^2 + 2 s + 2
 /// let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, 0.0, 0.0]);

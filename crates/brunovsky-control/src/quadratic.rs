@@ -131,7 +131,7 @@ pub fn detect_escape<const N: usize, R: Rhs<N>>(
 ///
 /// # Examples
 /// ```
-/// use brunovsky_control::{ControlError, quadratic::{EscapeOptions, open_loop}};
+/// use brunovsky_control::{ControlError, EscapeOptions, open_loop};
 /// use brunovsky_plants::Quadratic;
 /// let err = open_loop(&Quadratic::new(1.0).unwrap(), 2.0, 5.0, &EscapeOptions::default()).unwrap_err();
 /// let ControlError::FiniteEscape { t_escape_estimate, .. } = err else { panic!() };
@@ -162,7 +162,7 @@ pub fn cancelling_control(plant: &Quadratic, x: f64) -> f64 {
 ///
 /// # Examples
 /// ```
-/// use brunovsky_control::quadratic::closed_loop;
+/// use brunovsky_control::closed_loop;
 /// use brunovsky_ode::Dop853;
 /// use brunovsky_plants::Quadratic;
 /// let sol = closed_loop(&Quadratic::new(1.0).unwrap(), 2.0, &[0.0, 1.0, 5.0], &Dop853::default()).unwrap();

@@ -462,7 +462,7 @@ impl RmrcRun {
 ///
 /// # Examples
 /// ```
-/// use brunovsky_control::rmrc::{rmrc_run, RmrcMethod};
+/// use brunovsky_control::{rmrc_run, RmrcMethod};
 /// use brunovsky_ode::{colon, DormandPrince45};
 /// use brunovsky_plants::TwoLinkArm;
 /// use nalgebra::Vector2;

@@ -135,7 +135,7 @@ impl<const N: usize, const M: usize> ClosedLoopRun<N, M> {
 ///
 /// # Examples
 /// ```
-/// use brunovsky_control::sim::simulate;
+/// use brunovsky_control::simulate;
 /// use brunovsky_ode::{DormandPrince45, colon};
 /// use nalgebra::{Vector1, Vector2};
 /// // double integrator x1' = x2, x2' = u with u = -2 x1 - 3 x2: poles -1, -2
@@ -225,7 +225,7 @@ pub fn sample_instants(t0: f64, t_end: f64, period: f64) -> Result<Vec<f64>, Con
 ///
 /// # Examples
 /// ```
-/// use brunovsky_control::sim::simulate_sampled;
+/// use brunovsky_control::simulate_sampled;
 /// use brunovsky_ode::{Rk4, colon};
 /// use nalgebra::Vector1;
 /// // x' = u, u = -x sampled every 0.5 s: x((j+1)T) = (1 - T) x(jT) = x/2

@@ -56,7 +56,7 @@ pub use shard_file::{
 ///
 /// # Examples
 /// ```
-/// use brunovsky_control::sweep::point_seed;
+/// use brunovsky_control::point_seed;
 /// let mut g = brunovsky_sym::zero::SplitMix64::new(42);
 /// let stream: Vec<u64> = (0..5).map(|_| g.next_u64()).collect();
 /// assert_eq!(stream[3], point_seed(42, 3));
@@ -155,7 +155,7 @@ pub type Progress<'a> = &'a (dyn Fn(usize, usize) + Sync);
 ///
 /// # Examples
 /// ```
-/// use brunovsky_control::sweep::{par_sweep, Shard, ShardMode};
+/// use brunovsky_control::{par_sweep, Shard, ShardMode};
 /// let pts: Vec<f64> = (0..10).map(f64::from).collect();
 /// let all = par_sweep(&pts, Shard::ALL, None, |_, x| x * x);
 /// let s1 = par_sweep(&pts, Shard::new(1, 3, ShardMode::Strided).unwrap(), None, |_, x| x * x);

@@ -4,7 +4,7 @@ use std::collections::BTreeMap;
 use std::f64::consts::PI;
 use std::time::Instant;
 
-use brunovsky_control::lyapunov::{
+use brunovsky_control::{
     CertifyOptions, EquilibriumSearch, SearchBox, Unresolved, certify_equilibria, find_equilibria,
 };
 use brunovsky_lie::ControlAffine;

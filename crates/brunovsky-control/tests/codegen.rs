@@ -15,9 +15,9 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
-use brunovsky_control::codegen::{CodegenOptions, Placement, generate};
-use brunovsky_control::feedback::FeedbackLinearizingController;
-use brunovsky_control::poles::{Complex64, chain_gains};
+use brunovsky_control::FeedbackLinearizingController;
+use brunovsky_control::{CodegenOptions, Placement, generate};
+use brunovsky_control::{Complex64, chain_gains};
 use brunovsky_lie::{ControlAffine, FeedbackLinearization};
 use brunovsky_plants::families::{Family, load_family};
 use brunovsky_plants::{FlexibleJoint, load_system};

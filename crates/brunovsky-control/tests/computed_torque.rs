@@ -1,10 +1,8 @@
 //! Computed torque on the two-link arm: exact estimates give the linear error
 //! dynamics e'' + k2 e' + k1 e = 0; a 20 % mass error leaves a residual.
 
-use brunovsky_control::computed_torque::{
-    ComputedTorque, error_dynamics, mass_error, simulate_computed_torque,
-};
-use brunovsky_control::trajectory::{Quintic, Sinusoid, Trajectory};
+use brunovsky_control::{ComputedTorque, error_dynamics, mass_error, simulate_computed_torque};
+use brunovsky_control::{Quintic, Sinusoid, Trajectory};
 use brunovsky_ode::{DormandPrince45, colon};
 use brunovsky_plants::TwoLinkArm;
 use nalgebra::{Vector2, Vector4};
@@ -117,7 +115,7 @@ fn twenty_percent_mass_error_leaves_a_residual() {
 /// at 20 Hz the hold visibly degrades tracking.
 #[test]
 fn sampled_controller_through_zero_order_hold() {
-    use brunovsky_control::sim::{simulate, simulate_sampled};
+    use brunovsky_control::{simulate, simulate_sampled};
     let arm = TwoLinkArm::default();
     let traj = sinusoid();
     let r0 = traj.eval(0.0);

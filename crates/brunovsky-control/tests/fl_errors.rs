@@ -3,7 +3,7 @@
 use std::collections::BTreeMap;
 
 use brunovsky_control::ControlError;
-use brunovsky_control::feedback::{FeedbackLinearizingController, LinearizedLoop};
+use brunovsky_control::{FeedbackLinearizingController, LinearizedLoop};
 use brunovsky_lie::{ControlAffine, LieError};
 use brunovsky_ode::{Dop853, Integrator, OdeError};
 use brunovsky_plants::{FlexibleJoint, Pendulum};

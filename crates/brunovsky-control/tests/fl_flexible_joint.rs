@@ -3,7 +3,7 @@
 
 use std::f64::consts::PI;
 
-use brunovsky_control::feedback::{
+use brunovsky_control::{
     FeedbackLinearizingController, LinearizedLoop, SineOutput, compare_with_linear_model,
 };
 use brunovsky_ode::{Dop853, Integrator, colon};

@@ -11,7 +11,7 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::f64::consts::PI;
 
-use brunovsky_control::feedback::{
+use brunovsky_control::{
     AffineDynamics, FeedbackLinearizingController, FusedLinearizedLoop, LinearizedLoop, OutputReference,
     SineOutput,
 };

@@ -10,8 +10,8 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::f64::consts::PI;
 
-use brunovsky_control::feedback::{FeedbackLinearizingController, LinearizedLoop, SineOutput};
-use brunovsky_control::io_linearization::IoLinearizingController;
+use brunovsky_control::IoLinearizingController;
+use brunovsky_control::{FeedbackLinearizingController, LinearizedLoop, SineOutput};
 use brunovsky_ode::Rhs;
 use brunovsky_plants::{FlexibleJoint, Pendulum};
 use brunovsky_sym::Expr;

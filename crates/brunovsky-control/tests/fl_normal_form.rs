@@ -4,8 +4,8 @@
 
 use std::sync::OnceLock;
 
-use brunovsky_control::feedback::{AffineDynamics, FeedbackLinearizingController};
-use brunovsky_control::quadratic::cancelling_control;
+use brunovsky_control::cancelling_control;
+use brunovsky_control::{AffineDynamics, FeedbackLinearizingController};
 use brunovsky_lie::ControlAffine;
 use brunovsky_plants::{FlexibleJoint, Quadratic};
 use nalgebra::{Matrix4, Vector1, Vector4};

@@ -4,10 +4,10 @@
 
 use std::collections::BTreeMap;
 
+use brunovsky_control::ConstantOutput;
 use brunovsky_control::ControlError;
-use brunovsky_control::feedback::ConstantOutput;
-use brunovsky_control::io_linearization::{IoLinearizingController, simulate_io};
-use brunovsky_control::lyapunov::Stability;
+use brunovsky_control::Stability;
+use brunovsky_control::{IoLinearizingController, simulate_io};
 use brunovsky_lie::ControlAffine;
 use brunovsky_ode::{Dop853, colon};
 use brunovsky_plants::Pendulum;

@@ -3,8 +3,8 @@
 //! and its Jacobian has exactly the placed poles -1, -2, -3, -4 (T is a
 //! diffeomorphism, so the spectrum of the linearization is that of A_c + B_c k^T).
 
-use brunovsky_control::feedback::closed_loop_system;
-use brunovsky_control::lyapunov::{EquilibriumSearch, SearchBox, Stability, find_equilibria};
+use brunovsky_control::closed_loop_system;
+use brunovsky_control::{EquilibriumSearch, SearchBox, Stability, find_equilibria};
 use brunovsky_plants::FlexibleJoint;
 
 #[test]

@@ -11,7 +11,7 @@
 
 use std::f64::consts::FRAC_PI_2;
 
-use brunovsky_control::lyapunov::{Complex64, EquilibriumSearch, SearchBox, Stability, find_equilibria};
+use brunovsky_control::{Complex64, EquilibriumSearch, SearchBox, Stability, find_equilibria};
 use brunovsky_plants::FlexibleJoint;
 
 #[test]

@@ -4,9 +4,7 @@
 use std::f64::consts::PI;
 
 use brunovsky_control::ControlError;
-use brunovsky_control::lyapunov::{
-    Complex64, EquilibriumSearch, SearchBox, Stability, find_equilibria, linearize_at,
-};
+use brunovsky_control::{Complex64, EquilibriumSearch, SearchBox, Stability, find_equilibria, linearize_at};
 use brunovsky_lie::ControlAffine;
 use brunovsky_plants::{Pendulum, PendulumParams};
 use brunovsky_sym::{Expr, Symbol};

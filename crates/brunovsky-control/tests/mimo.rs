@@ -9,7 +9,7 @@
 
 use std::path::PathBuf;
 
-use brunovsky_control::mimo::{MimoClosedLoop, MimoFeedbackLinearizing};
+use brunovsky_control::{MimoClosedLoop, MimoFeedbackLinearizing};
 use brunovsky_lie::{
     ControlAffine, MimoLinearization, RankTolerance, Region, Verdict, check_mimo_linearizability,
     search_mimo_outputs,
@@ -147,7 +147,7 @@ fn finite_differences_agree_with_the_chains() {
     let mut ctrl =
         MimoFeedbackLinearizing::with_poles(&sys, &lin, &[vec![-1.0, -2.0, -3.0, -4.0], vec![-2.0; 4]])
             .unwrap();
-    let mut plant = brunovsky_control::feedback::AffineDynamics::new(&sys).unwrap();
+    let mut plant = brunovsky_control::AffineDynamics::new(&sys).unwrap();
     let a_cl = ctrl.closed_loop_matrix();
     let mut seed = 0x9E37_79B9_7F4A_7C15u64;
     let mut uniform = |lo: f64, hi: f64| {

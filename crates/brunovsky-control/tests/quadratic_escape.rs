@@ -2,7 +2,7 @@
 //! x0 e^{-t} in closed loop.
 
 use brunovsky_control::ControlError;
-use brunovsky_control::quadratic::{EscapeOptions, cancelling_control, closed_loop, open_loop};
+use brunovsky_control::{EscapeOptions, cancelling_control, closed_loop, open_loop};
 use brunovsky_ode::{Dop853, colon};
 use brunovsky_plants::Quadratic;
 

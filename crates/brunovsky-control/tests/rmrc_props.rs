@@ -2,7 +2,7 @@
 //! (proptest, fixed number of cases): each law satisfies its defining
 //! equation to rounding, and the singular-value log is consistent.
 
-use brunovsky_control::rmrc::{RmrcController, RmrcMethod, RmrcOptions, singular_values_2x2};
+use brunovsky_control::{RmrcController, RmrcMethod, RmrcOptions, singular_values_2x2};
 use brunovsky_plants::TwoLinkArm;
 use nalgebra::{Matrix2, Vector2};
 use proptest::prelude::*;

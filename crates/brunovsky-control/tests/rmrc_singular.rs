@@ -2,7 +2,7 @@
 //! NaN trajectories; the damped and truncated laws pass through them.
 
 use brunovsky_control::ControlError;
-use brunovsky_control::rmrc::{RmrcMethod, rmrc_run};
+use brunovsky_control::{RmrcMethod, rmrc_run};
 use brunovsky_ode::{DormandPrince45, colon};
 use brunovsky_plants::TwoLinkArm;
 use nalgebra::Vector2;

@@ -9,8 +9,8 @@
 //! "agreement to about 1e-6 is what a faithful port reaches" (measured:
 //! at most 5.0e-7, i.e. agreement to the quoted digits).
 
-use brunovsky_control::rmrc::slides::{EXAMPLES, port_reference, published};
-use brunovsky_control::rmrc::{RmrcMethod, RmrcRun, rmrc_run};
+use brunovsky_control::slides::{EXAMPLES, port_reference, published};
+use brunovsky_control::{RmrcMethod, RmrcRun, rmrc_run};
 use brunovsky_ode::{DormandPrince45, colon};
 use brunovsky_plants::TwoLinkArm;
 

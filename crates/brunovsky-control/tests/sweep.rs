@@ -1,12 +1,12 @@
 //! Sweeps: identical rows with 1 and 2 threads, and the union of the shards
 //! equals the unsharded sweep (both shard modes).
 
-use brunovsky_control::rmrc::RmrcMethod;
-use brunovsky_control::sweep::{
+use brunovsky_control::Quintic;
+use brunovsky_control::RmrcMethod;
+use brunovsky_control::{
     Shard, ShardMode, SweepRow, computed_torque_sweep, configuration_grid, linspace, rmrc_grid, rmrc_sweep,
     torque_grid,
 };
-use brunovsky_control::trajectory::Quintic;
 use brunovsky_ode::{DormandPrince45, colon};
 use brunovsky_plants::TwoLinkArm;
 use nalgebra::Vector2;
@@ -22,7 +22,7 @@ fn pool(n: usize) -> rayon::ThreadPool {
     rayon::ThreadPoolBuilder::new().num_threads(n).build().unwrap()
 }
 
-fn rmrc_points() -> Vec<brunovsky_control::sweep::RmrcPoint> {
+fn rmrc_points() -> Vec<brunovsky_control::RmrcPoint> {
     let q0s = configuration_grid(&linspace(-1.0, 1.0, 3), &linspace(0.3, 2.5, 3));
     let targets = [
         Vector2::new(0.0, 1.0),
@@ -41,7 +41,7 @@ fn rmrc_points() -> Vec<brunovsky_control::sweep::RmrcPoint> {
     )
 }
 
-fn run_rmrc(shard: Shard) -> Vec<SweepRow<brunovsky_control::sweep::RmrcPoint>> {
+fn run_rmrc(shard: Shard) -> Vec<SweepRow<brunovsky_control::RmrcPoint>> {
     let tspan = colon(0.0, 0.1, 10.0).unwrap();
     rmrc_sweep(
         &TwoLinkArm::default(),

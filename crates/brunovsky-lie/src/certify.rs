@@ -28,7 +28,7 @@
 //!
 //! # Examples
 //! ```
-//! use brunovsky_lie::certify::{BoxOptions, certify_nonzero};
+//! use brunovsky_lie::{BoxOptions, certify_nonzero};
 //! use brunovsky_sym::{parse, Symbol};
 //! let x = [Symbol::new("x1"), Symbol::new("x2")];
 //! let c = certify_nonzero(&parse("cos(x2)").unwrap(), &x, &Default::default(),

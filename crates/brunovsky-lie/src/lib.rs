@@ -39,57 +39,73 @@
 //! rests on, the [`Method`] (exact symbolic zero test, or sampled points with
 //! counts and seed) and the points where it fails.
 
-pub mod accessibility;
-pub mod certify;
-pub mod compiled;
-pub mod controllability;
-pub mod derivation;
-pub mod distribution;
-pub mod dynamic_extension;
-pub mod error;
-pub mod inverse;
-pub mod lie;
-pub mod linearizability;
-pub mod method;
-pub mod mimo;
-pub mod mimo_tuple;
-pub mod numeric;
-pub mod output;
-pub mod region;
-pub mod reldeg;
-pub mod singular;
-pub mod system;
-pub mod tuple;
-pub mod zero_dynamics;
+mod accessibility;
+mod certify;
+mod compiled;
+mod controllability;
+mod derivation;
+mod distribution;
+mod dynamic_extension;
+mod error;
+mod inverse;
+mod lie;
+mod linearizability;
+mod method;
+mod mimo;
+mod mimo_tuple;
+mod numeric;
+mod output;
+mod region;
+mod reldeg;
+mod singular;
+mod system;
+mod tuple;
+mod zero_dynamics;
 
-pub use accessibility::{AccessibilityReport, accessibility};
-pub use certify::{BoxCertificate, BoxOptions, SubBox, certify_nonzero};
+pub use accessibility::{AccessibilityReport, MAX_BRACKET_DEPTH, MAX_FIELDS, accessibility};
+pub use certify::{
+    BoxCertificate, BoxOptions, DEFAULT_MAX_BOXES, DEFAULT_MIN_WIDTH, MAX_LISTED_BOXES, SubBox,
+    certify_nonzero,
+};
 pub use compiled::CompiledTuple;
 pub use controllability::{ControllabilityReport, controllability};
-pub use derivation::{Derivation, DerivationSizes};
+pub use derivation::{Derivation, DerivationSizes, EXPANDED_ALPHA_BUDGET, SHOW_CHARS, verdict_words};
 pub use distribution::{
-    Bracket, Distribution, InvolutivityFailure, InvolutivityReport, RegionRank, SymbolicRank, symbolic_rank,
+    Bracket, Distribution, InvolutivityFailure, InvolutivityReport, MAX_LISTED_POINTS, RegionRank,
+    SymbolicRank, symbolic_rank,
 };
-pub use dynamic_extension::{DynamicExtension, ExtensionStep, MimoZeroDynamics, dynamic_extension};
+pub use dynamic_extension::{
+    DynamicExtension, ExtensionStep, MAX_EXTENSION_STEPS, MimoZeroDynamics, dynamic_extension,
+};
 pub use error::LieError;
 pub use inverse::{ClosedFormInverse, NewtonOptions, NewtonSolution, SolveStep, solve_closed_form};
 pub use lie::{
-    BracketTable, LieChain, ad_chain, determinant, jacobian_of, jacobian_times, lie_bracket, lie_derivative,
+    BracketTable, LieChain, SIMPLIFIED_MINORS_UP_TO, ad_chain, determinant, jacobian_of, jacobian_times,
+    lie_bracket, lie_derivative,
 };
 pub use linearizability::{FailReason, FailingPoint, LinearizabilityReport, Verdict, check_linearizability};
 pub use method::{Method, ZeroCheck};
-pub use mimo::{GDistribution, MimoLinearizabilityReport, check_mimo_linearizability};
+pub use mimo::{GDistribution, MimoLinearizabilityReport, check_mimo_linearizability, indices_from_ranks};
 pub use mimo_tuple::{
     MimoCandidate, MimoLinearization, MimoNormalFormCheck, MimoOutputSearch, SingularSet, brunovsky_chains,
     search_mimo_outputs,
 };
 pub use numeric::{
-    PointRank, RankInfo, RankTolerance, equilibration_scales, numeric_rank, numeric_rank_scaled,
+    JIT_AFTER_EVALUATIONS, PointRank, RankInfo, RankTolerance, equilibration_scales, numeric_rank,
+    numeric_rank_scaled,
 };
-pub use output::{OutputCheck, OutputSearch, check_linearizing_output, search_linearizing_outputs};
-pub use region::{Region, SampledParams};
-pub use reldeg::{RelativeDegree, VectorRelativeDegree, relative_degree, vector_relative_degree};
-pub use singular::{LocatedZero, SingularSetScan};
+pub use output::{
+    MAX_COMBINATION_STATES, OutputCheck, OutputSearch, check_linearizing_output, search_linearizing_outputs,
+};
+pub use region::{
+    CORNERLESS_RANDOM, DEFAULT_GRID, DEFAULT_RANDOM, DEFAULT_SEED, MAX_CORNER_POINTS, MAX_GRID_POINTS,
+    PARAM_SAMPLE_RANGE, Region, SampledParams,
+};
+pub use reldeg::{RelativeDegree, VectorRelativeDegree, lg, relative_degree, vector_relative_degree};
+pub use singular::{LocatedZero, MAX_LOCATED, SingularSetScan};
 pub use system::ControlAffine;
-pub use tuple::{FeedbackLinearization, NormalFormCheck, RoundTripCheck, brunovsky_form};
+pub use tuple::{
+    FeedbackLinearization, NormalFormCheck, ROUND_TRIP_MIN_POINTS, ROUND_TRIP_WORK, RoundTripCheck,
+    brunovsky_form,
+};
 pub use zero_dynamics::ZeroDynamics;

@@ -24,7 +24,7 @@ pub enum Method {
         error_bound: f64,
     },
     /// Decided by interval arithmetic with outward rounding over the whole box (a branch and
-    /// bound over `boxes` sub-boxes, [`crate::certify`]): a proof for every point of the box,
+    /// bound over `boxes` sub-boxes, [`certify_nonzero`](crate::certify_nonzero)): a proof for every point of the box,
     /// resting on the rounding model stated in `brunovsky_sym::interval`.
     Certified {
         /// Interval evaluations the certificates spent.

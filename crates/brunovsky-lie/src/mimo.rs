@@ -100,7 +100,7 @@ pub struct MimoLinearizabilityReport {
     pub indices: Vec<usize>,
     /// The verdict: [`Verdict::Linearizable`] when the three conditions hold generically, no
     /// sampled point fails, and every $G_i$ has a non-zero maximal minor that is free of the
-    /// states or certified nonzero on the region's box (interval arithmetic, [`crate::certify`]):
+    /// states or certified nonzero on the region's box (interval arithmetic, [`certify_nonzero`](crate::certify_nonzero)):
     /// never on the evidence of the sample alone;
     /// [`Verdict::LinearizableAwayFromSingularSet`] when they hold generically but some sampled
     /// points fail or the constant rank was not proven; [`Verdict::NotLinearizable`] when a
@@ -503,7 +503,7 @@ fn distributions_last_index(ranks: &[usize]) -> usize {
 /// # Examples
 /// ```
 /// // ranks 2, 3, 4 with two inputs: differences 2, 1, 1 -> indices (3, 1)
-/// assert_eq!(brunovsky_lie::mimo::indices_from_ranks(&[2, 3, 4], 2), vec![3, 1]);
+/// assert_eq!(brunovsky_lie::indices_from_ranks(&[2, 3, 4], 2), vec![3, 1]);
 /// ```
 pub fn indices_from_ranks(ranks: &[usize], m: usize) -> Vec<usize> {
     let mut prev = 0usize;

@@ -19,7 +19,7 @@
 //!   only) — decided exactly, on the expression. A state-dependent $s$ without
 //!   a sign change (e.g. $s = x_1^2$, which touches zero without changing
 //!   sign) is *not* excluded by the sample;
-//! * **a certificate on the box** ([`crate::certify`]): when every parameter has a
+//! * **a certificate on the box** ([`certify_nonzero`](crate::certify_nonzero)): when every parameter has a
 //!   value, interval branch and bound either proves $s \ne 0$ (and $s$ defined) on the
 //!   whole box — then the singular set is excluded, *certified* — or encloses
 //!   $\{s = 0\}$ and the poles of $s$ in sub-boxes down to a width. Only when neither

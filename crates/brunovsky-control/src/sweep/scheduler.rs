@@ -63,7 +63,7 @@ pub const SCHEDULER_VARIABLES: [&str; 8] = [
 ///
 /// # Examples
 /// ```
-/// use brunovsky_control::sweep::{scheduler_shard, Scheduler};
+/// use brunovsky_control::{scheduler_shard, Scheduler};
 /// // sbatch --array=1-7:2 (ids 1, 3, 5, 7): the task with id 5 is shard 2 of 4
 /// let env = |k: &str| match k {
 ///     "SLURM_ARRAY_TASK_ID" => Some("5".to_string()),

@@ -73,7 +73,7 @@ fn fnv_feed(h: &mut u64, bytes: &[u8]) {
 ///
 /// # Examples
 /// ```
-/// use brunovsky_control::sweep::SweepDefinition;
+/// use brunovsky_control::SweepDefinition;
 /// let a = SweepDefinition::new("rmrc").f64s("q1", &[0.0, 1.0]).finish();
 /// let b = SweepDefinition::new("rmrc").f64s("q1", &[0.0, 1.5]).finish();
 /// assert_ne!(a, b);
@@ -504,7 +504,7 @@ fn parse_body(
 ///
 /// # Examples
 /// ```
-/// use brunovsky_control::sweep::{merge_shards, Shard, ShardMode, ShardTable, TableFormat};
+/// use brunovsky_control::{merge_shards, Shard, ShardMode, ShardTable, TableFormat};
 /// let body = |k: usize| format!("index,x\n{}\n", (k..5).step_by(2).map(|i| format!("{i},{}", i * i)).collect::<Vec<_>>().join("\n"));
 /// let shard = |k: usize| {
 ///     let s = Shard::new(k, 2, ShardMode::Strided).unwrap();

@@ -9,7 +9,7 @@
 //!   torques): its MIMO input-state analysis by brunovsky-lie — controllability indices, the
 //!   distributions `G_i`, the linearizing outputs, `det A` and the normal-form identity.
 
-use brunovsky_lie::derivation::verdict_words;
+use brunovsky_lie::verdict_words;
 use brunovsky_lie::{RankTolerance, Region, SingularSet, check_mimo_linearizability, search_mimo_outputs};
 use brunovsky_robot::{Model, Robot};
 

@@ -9,8 +9,8 @@
 use std::f64::consts::PI;
 use std::path::Path;
 
-use brunovsky_control::claims::{ClaimParams, ClaimValue, ClaimsFile, Derived, check_claims};
-use brunovsky_control::poles::chain_gains_real;
+use brunovsky_control::chain_gains_real;
+use brunovsky_control::{ClaimParams, ClaimValue, ClaimsFile, Derived, check_claims};
 use brunovsky_lie::{
     CompiledTuple, ControlAffine, Derivation, FeedbackLinearization, Region, lie_derivative,
 };
@@ -388,7 +388,7 @@ fn derived_text(d: &Derived) -> String {
     }
 }
 
-/// The homework's claims, read and checked by `brunovsky_control::claims`
+/// The homework's claims, read and checked by `brunovsky_control::check_claims`
 /// against the system file [`SYSTEM`], exactly as `brunovsky check` does.
 fn claims(opts: &Options, s: &mut Section) -> Result<(), BoxError> {
     s.heading("The homework's printed results, claim by claim");
@@ -727,7 +727,7 @@ fn closed_loop(
 
 /// The last time `|y|` is above 2 % of `|y(0)|` (None when still above at the end).
 /// The 2 % settling time of `y`: the first time after which `|y| <= 0.02 |y(0)|`
-/// ([`brunovsky_control::sweep::settling_time`]; `None` if it never settles).
+/// ([`brunovsky_control::settling_time`]; `None` if it never settles).
 fn settling(t: &[f64], y: &[f64]) -> Option<f64> {
     let band = 0.02 * y.first()?.abs();
     let size: Vec<f64> = y.iter().map(|v| v.abs()).collect();
@@ -735,7 +735,7 @@ fn settling(t: &[f64], y: &[f64]) -> Option<f64> {
     if size.iter().all(|v| *v <= band) {
         return None;
     }
-    brunovsky_control::sweep::settling_time(t, &size, band)
+    brunovsky_control::settling_time(t, &size, band)
 }
 
 fn sweep(opts: &Options, s: &mut Section, plant: &FlexibleJoint, ct: &CompiledTuple) -> Result<(), BoxError> {

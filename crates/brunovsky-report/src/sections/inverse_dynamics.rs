@@ -3,10 +3,8 @@
 //! `e'' + k2 e' + k1 e = 0` exactly) and with a 20 % mass error, and a gain
 //! sweep of the tracking error.
 
-use brunovsky_control::computed_torque::{
-    ComputedTorque, error_dynamics, mass_error, simulate_computed_torque,
-};
-use brunovsky_control::trajectory::Sinusoid;
+use brunovsky_control::Sinusoid;
+use brunovsky_control::{ComputedTorque, error_dynamics, mass_error, simulate_computed_torque};
 use brunovsky_ode::DormandPrince45;
 use brunovsky_plants::TwoLinkArm;
 use nalgebra::{Vector2, Vector4};

@@ -2,8 +2,8 @@
 //! `u = a(x) + b(x) v`, `v = y_d - y`), on the pendulum with a pivot torque and
 //! the output `y = x1 + x2` (relative degree 1 < n = 2), with its zero dynamics.
 
-use brunovsky_control::feedback::ConstantOutput;
-use brunovsky_control::io_linearization::{IoLinearizingController, simulate_io};
+use brunovsky_control::ConstantOutput;
+use brunovsky_control::{IoLinearizingController, simulate_io};
 use brunovsky_lie::lie_derivative;
 use brunovsky_ode::DormandPrince45;
 use brunovsky_plants::Pendulum;
@@ -84,14 +84,13 @@ fn build(opts: &Options, s: &mut Section) -> Result<(), BoxError> {
                     .collect::<Vec<_>>()
                     .join(", "),
                 match eq.stability {
-                    brunovsky_control::lyapunov::Stability::ExponentiallyStable => {
+                    brunovsky_control::Stability::ExponentiallyStable => {
                         "exponentially stable — the internal state settles too"
                     }
-                    brunovsky_control::lyapunov::Stability::Unstable => {
+                    brunovsky_control::Stability::Unstable => {
                         "unstable — the output can converge while the internal state diverges"
                     }
-                    brunovsky_control::lyapunov::Stability::Inconclusive =>
-                        "the linearization does not decide",
+                    brunovsky_control::Stability::Inconclusive => "the linearization does not decide",
                 }
             )),
             Err(e) => s.note(&format!("Zero-dynamics stability at eta = 0 not decided: {e}")),

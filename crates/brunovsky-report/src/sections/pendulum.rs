@@ -5,7 +5,7 @@
 use std::collections::HashMap;
 use std::f64::consts::PI;
 
-use brunovsky_control::lyapunov::{
+use brunovsky_control::{
     CertifyOptions, EquilibriumSearch, SearchBox, Stability, certify_equilibria, find_equilibria,
 };
 use brunovsky_ode::{Dop853, Integrator};

@@ -8,7 +8,7 @@
 //! numerically and compares it with the formula.
 
 use brunovsky_control::ControlError;
-use brunovsky_control::quadratic::{EscapeOptions, cancelling_control, closed_loop, open_loop};
+use brunovsky_control::{EscapeOptions, cancelling_control, closed_loop, open_loop};
 use brunovsky_ode::Dop853;
 use brunovsky_plants::Quadratic;
 

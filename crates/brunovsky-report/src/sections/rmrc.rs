@@ -8,7 +8,7 @@
 use std::f64::consts::PI;
 
 use brunovsky_control::ControlError;
-use brunovsky_control::rmrc::{RmrcMethod, RmrcRun, rmrc_run};
+use brunovsky_control::{RmrcMethod, RmrcRun, rmrc_run};
 use brunovsky_ode::{Dop853, DormandPrince45, colon};
 use brunovsky_plants::TwoLinkArm;
 use brunovsky_sym::Expr;
