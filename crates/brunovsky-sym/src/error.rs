@@ -79,4 +79,14 @@ pub enum SymError {
         /// The code generator's message.
         reason: String,
     },
+    /// An option of a numerical method (e.g. `Newton.tol`) is out of range.
+    #[error("invalid option {name} = {value}: must be {valid}")]
+    InvalidOption {
+        /// The option, e.g. `Newton.tol`.
+        name: String,
+        /// The value given.
+        value: f64,
+        /// What is valid.
+        valid: String,
+    },
 }

@@ -29,6 +29,7 @@ pub mod expr;
 pub mod interval;
 mod letbind;
 pub mod modular;
+mod newton;
 mod ops;
 pub mod parse;
 mod print;
@@ -48,6 +49,10 @@ pub use error::SymError;
 pub use expr::{Expr, Func, Node, Rational, Symbol};
 pub use interval::{Enclosure, Interval, IntervalProgram};
 pub use letbind::{LetForm, LetOptions, let_bind, text_exceeds, text_or_let};
+pub use newton::{
+    Convergence, FnSystem, LineSearch, Newton, NewtonReport, NewtonStatus, NewtonSystem, NewtonWorkspace,
+    inf_norm,
+};
 pub use parse::parse;
 pub use scalar::Scalar;
 pub use simplify::{EXPANSION_BUDGET, SIMPLIFY_MEMO_MAX_ENTRIES};
