@@ -54,7 +54,8 @@ use std::collections::BTreeMap;
 use brunovsky_lie::JIT_AFTER_EVALUATIONS;
 use brunovsky_lie::{ControlAffine, LieError};
 use brunovsky_sym::{
-    Compiled, Enclosure, Evaluate, Expr, FastProgram, Interval, IntervalProgram, Symbol, compile, jacobian,
+    Compiled, Convergence, Enclosure, Evaluate, Expr, FastProgram, Interval, IntervalProgram, LineSearch,
+    Newton, NewtonStatus, NewtonSystem, NewtonWorkspace, Symbol, compile, inf_norm, jacobian,
 };
 use nalgebra::{DMatrix, DVector};
 
@@ -484,11 +485,6 @@ impl CompiledField {
     }
 }
 
-fn inf_norm(v: &[f64]) -> f64 {
-    v.iter()
-        .fold(0.0f64, |a, x| if x.is_nan() { f64::NAN } else { a.max(x.abs()) })
-}
-
 /// The search box has one interval per state and `u` one value per input (finite).
 fn check_box_and_input(sys: &ControlAffine, search_box: &SearchBox, u: &[f64]) -> Result<(), ControlError> {
     let n = sys.n();
@@ -655,8 +651,9 @@ pub fn find_equilibria(
         .iter()
         .map(|(l, u)| (u - l).max(1.0))
         .collect();
+    let mut ws = NewtonWorkspace::new(n);
     for x0 in &starts {
-        match newton(&mut field, x0, opts, search_box, &widths) {
+        match newton(&mut field, x0, opts, search_box, &widths, &mut ws) {
             NewtonOutcome::Converged(x, r) => {
                 converged += 1;
                 if !search_box.contains(&x) {
@@ -806,101 +803,105 @@ enum NewtonOutcome {
     Failed,
 }
 
+/// $F$ and $J$ of the equilibrium search for [`brunovsky_sym::Newton`]: iterates more than 10
+/// box widths outside the box are refused (divergence), and a singular $J$ takes the least-squares
+/// step (SVD, singular values below $10^{-13}\sigma_{\max}$ dropped).
+struct EquilibriumSystem<'a> {
+    field: &'a mut CompiledField,
+    bx: &'a SearchBox,
+    widths: &'a [f64],
+    /// The start's $F$ comes from the $F$-and-$J$ program (as the first Jacobian will).
+    start: bool,
+}
+
+impl NewtonSystem for EquilibriumSystem<'_> {
+    fn residual(&mut self, x: &[f64], f: &mut [f64]) {
+        if std::mem::take(&mut self.start) {
+            let n = f.len();
+            f.copy_from_slice(&self.field.eval_fj(x)[..n]);
+        } else {
+            self.field.eval_f(x, f);
+        }
+    }
+
+    fn jacobian(&mut self, x: &[f64], f: &mut [f64], j: &mut [f64]) {
+        let n = f.len();
+        let fj = self.field.eval_fj(x);
+        f.copy_from_slice(&fj[..n]);
+        j.copy_from_slice(&fj[n..]);
+    }
+
+    fn admissible(&mut self, x: &[f64]) -> bool {
+        !x.iter()
+            .zip(self.bx.bounds())
+            .zip(self.widths)
+            .any(|((&v, &(l, u)), w)| v < l - 10.0 * w || v > u + 10.0 * w)
+    }
+
+    fn singular_step(&mut self, j: &[f64], f: &[f64], step: &mut [f64]) -> bool {
+        let n = f.len();
+        let svd = DMatrix::<f64>::from_row_slice(n, n, j).svd(true, true);
+        let smax = svd.singular_values.max();
+        match svd
+            .solve(&DVector::from_column_slice(f), 1e-13 * smax)
+            .ok()
+            .filter(|d| d.iter().all(|v| v.is_finite()))
+        {
+            Some(d) => {
+                step.copy_from_slice(d.as_slice());
+                true
+            }
+            None => false,
+        }
+    }
+}
+
+/// Damped Newton from `x0` ([`find_equilibria`]'s rules): converged when $\|F\|_\infty \le$
+/// `residual_tol` and the step is at the rounding level $10^{-14}(1 + \|x\|_\infty)$, or when
+/// the iteration stops (no decrease, iteration cap, singular $J$ without a least-squares step)
+/// with the residual already below `residual_tol`; halving line search that accepts an equal
+/// residual once below `residual_tol`; a non-finite $J$ or leaving the box by 10 widths fails.
 fn newton(
     field: &mut CompiledField,
     x0: &[f64],
     opts: &EquilibriumSearch,
     bx: &SearchBox,
     widths: &[f64],
+    ws: &mut NewtonWorkspace,
 ) -> NewtonOutcome {
-    let n = x0.len();
+    let newton = Newton {
+        tol: opts.residual_tol,
+        max_iterations: opts.max_iterations,
+        line_search: LineSearch::Halving {
+            max_trials: 30,
+            accept_equal_at_tol: true,
+        },
+        convergence: Convergence::ResidualAndStep { step_rtol: 1e-14 },
+        stall_step_rtol: None,
+        accept_at_floor: true,
+        require_finite_jacobian: true,
+    };
+    let mut sys = EquilibriumSystem {
+        field,
+        bx,
+        widths,
+        start: true,
+    };
     let mut x = x0.to_vec();
-    let mut fx = vec![0.0; n];
-    let mut trial = vec![0.0; n];
-    let fj = field.eval_fj(&x);
-    let mut r = inf_norm(&fj[..n]);
-    if !r.is_finite() {
-        return NewtonOutcome::NonFiniteStart(
-            fj[..n]
+    // the options were validated by `find_equilibria` (residual_tol finite and > 0, max_iterations >= 1)
+    let Ok(rep) = newton.solve(&mut sys, &mut x, ws) else {
+        return NewtonOutcome::Failed;
+    };
+    match rep.status {
+        NewtonStatus::Converged => NewtonOutcome::Converged(x, rep.residual),
+        NewtonStatus::NonFinite if rep.iterations == 0 => NewtonOutcome::NonFiniteStart(
+            ws.residual()
                 .iter()
                 .copied()
                 .find(|v| !v.is_finite())
                 .unwrap_or(f64::NAN),
-        );
-    }
-    let mut j = DMatrix::<f64>::from_row_slice(n, n, &fj[n..]);
-    fx.copy_from_slice(&fj[..n]);
-    // leaving the box by more than 10 widths counts as divergence
-    let far = |x: &[f64]| {
-        x.iter()
-            .zip(bx.bounds())
-            .zip(widths)
-            .any(|((&v, &(l, u)), w)| v < l - 10.0 * w || v > u + 10.0 * w)
-    };
-    for _ in 0..opts.max_iterations {
-        if !j.iter().all(|v| v.is_finite()) {
-            return NewtonOutcome::Failed;
-        }
-        let rhs = DVector::from_column_slice(&fx);
-        let step = j
-            .clone()
-            .lu()
-            .solve(&rhs)
-            .filter(|d| d.iter().all(|v| v.is_finite()))
-            .or_else(|| {
-                let svd = j.clone().svd(true, true);
-                let smax = svd.singular_values.max();
-                svd.solve(&rhs, 1e-13 * smax)
-                    .ok()
-                    .filter(|d| d.iter().all(|v| v.is_finite()))
-            });
-        let Some(dx) = step else {
-            return if r <= opts.residual_tol {
-                NewtonOutcome::Converged(x, r)
-            } else {
-                NewtonOutcome::Failed
-            };
-        };
-        // converged: residual below tolerance and the Newton step at the rounding level
-        // (iterating on lets a multiple root, where convergence is linear, get closer)
-        if r <= opts.residual_tol && inf_norm(dx.as_slice()) <= 1e-14 * (1.0 + inf_norm(&x)) {
-            return NewtonOutcome::Converged(x, r);
-        }
-        let mut s = 1.0;
-        let mut accepted = false;
-        for _ in 0..30 {
-            for i in 0..n {
-                trial[i] = x[i] - s * dx[i];
-            }
-            field.eval_f(&trial, &mut fx);
-            let rt = inf_norm(&fx);
-            if rt.is_finite() && (rt < r || (r <= opts.residual_tol && rt <= r)) {
-                x.copy_from_slice(&trial);
-                r = rt;
-                accepted = true;
-                break;
-            }
-            s *= 0.5;
-        }
-        if !accepted {
-            // no decrease: at the rounding floor if already converged
-            return if r <= opts.residual_tol {
-                NewtonOutcome::Converged(x, r)
-            } else {
-                NewtonOutcome::Failed
-            };
-        }
-        if far(&x) {
-            return NewtonOutcome::Failed;
-        }
-        let fj = field.eval_fj(&x);
-        fx.copy_from_slice(&fj[..n]);
-        j = DMatrix::<f64>::from_row_slice(n, n, &fj[n..]);
-    }
-    if r <= opts.residual_tol {
-        NewtonOutcome::Converged(x, r)
-    } else {
-        NewtonOutcome::Failed
+        ),
+        _ => NewtonOutcome::Failed,
     }
 }
 

@@ -27,6 +27,7 @@ use std::cell::Cell;
 
 use brunovsky_ode::{Dop853, Integrator, OdeError, Rhs, Solution, Span};
 use brunovsky_plants::Quadratic;
+use brunovsky_sym::inf_norm;
 use nalgebra::{SVector, Vector1};
 
 use crate::error::ControlError;
@@ -48,11 +49,6 @@ impl Default for EscapeOptions {
             integrator: Dop853::new(1e-12, 1e-12),
         }
     }
-}
-
-fn inf_norm<const N: usize>(v: &SVector<f64, N>) -> f64 {
-    v.iter()
-        .fold(0.0f64, |a, x| if x.is_nan() { f64::NAN } else { a.max(x.abs()) })
 }
 
 /// Integrates $\dot x = F(t, x)$ from `(t0, x0)` to `t_end` and turns a blow-up
@@ -82,14 +78,14 @@ pub fn detect_escape<const N: usize, R: Rhs<N>>(
     let last: Cell<Option<(f64, SVector<f64, N>)>> = Cell::new(None);
     let mut pred = |t: f64, y: &SVector<f64, N>| {
         last.set(Some((t, *y)));
-        let norm = inf_norm(y);
+        let norm = inf_norm(y.as_slice());
         norm.is_nan() || norm > bound
     };
     let span = Span::new(t0, t_end).terminate(&mut pred);
     let result = opts.integrator.integrate(rhs, x0, span);
     let escape = |t_b: f64, x_b: SVector<f64, N>, rhs: &mut R, by: String| {
         let xd = rhs.eval(t_b, &x_b);
-        let (nx, nd) = (inf_norm(&x_b), inf_norm(&xd));
+        let (nx, nd) = (inf_norm(x_b.as_slice()), inf_norm(xd.as_slice()));
         let est = if nx.is_finite() && nd.is_finite() && nd > 0.0 {
             t_b + nx / nd
         } else {
@@ -113,7 +109,7 @@ pub fn detect_escape<const N: usize, R: Rhs<N>>(
             Ok(sol)
         }
         Err(e @ (OdeError::StepSizeTooSmall { .. } | OdeError::NonFinite { .. })) => match last.get() {
-            Some((t_b, x_b)) if inf_norm(&x_b).is_finite() => {
+            Some((t_b, x_b)) if inf_norm(x_b.as_slice()).is_finite() => {
                 Err(escape(t_b, x_b, rhs, format!("the integrator: {e}")))
             }
             _ => Err(e.into()),

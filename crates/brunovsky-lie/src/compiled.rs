@@ -3,7 +3,6 @@
 use std::cell::RefCell;
 
 use brunovsky_sym::{Compiled, Expr, Symbol, compile};
-use nalgebra::{DMatrix, DVector};
 
 use crate::LieError;
 use crate::inverse::{NewtonOptions, NewtonSolution};
@@ -162,7 +161,10 @@ impl CompiledTuple {
         }
     }
 
-    /// $x = T^{-1}(z)$ by damped Newton's method from `guess` (allocates small vectors).
+    /// $x = T^{-1}(z)$ by damped Newton's method from `guess` (allocates its workspace): the
+    /// Newton of [`crate::FeedbackLinearization::inverse_newton`] without its stall-at-rounding
+    /// rule (a step that cannot decrease the residual ends in
+    /// [`LieError::NewtonDidNotConverge`]).
     ///
     /// # Errors
     /// [`LieError::InvalidTolerance`] when `opts` fails [`NewtonOptions::validate`];
@@ -176,67 +178,14 @@ impl CompiledTuple {
     ) -> Result<NewtonSolution, LieError> {
         self.check("z", z.len());
         self.check("guess", guess.len());
-        opts.validate()?;
-        let n = self.n;
-        let goal = opts.tol * (1.0 + z.iter().fold(0.0f64, |a, v| a.max(v.abs())));
-        let mut x = guess.to_vec();
-        let mut tz = vec![0.0; n];
-        let mut jv = vec![0.0; n * n];
-        let residual = |x: &[f64], tz: &mut [f64]| -> f64 {
-            self.t(x, tz);
-            tz.iter().zip(z).fold(0.0f64, |a, (t, z)| {
-                if (t - z).is_nan() {
-                    f64::NAN
-                } else {
-                    a.max((t - z).abs())
-                }
-            })
-        };
-        let mut rn = residual(&x, &mut tz);
-        for it in 0..=opts.max_iterations {
-            if rn.is_finite() && rn <= goal {
-                return Ok(NewtonSolution {
-                    x,
-                    iterations: it,
-                    residual: rn,
-                });
-            }
-            if it == opts.max_iterations || !rn.is_finite() {
-                break;
-            }
-            self.jacobian(&x, &mut jv);
-            let j = DMatrix::from_row_slice(n, n, &jv);
-            let r = DVector::from_iterator(n, tz.iter().zip(z).map(|(t, z)| t - z));
-            let Some(dx) = j.lu().solve(&r).filter(|d| d.iter().all(|v| v.is_finite())) else {
-                let rows: Vec<Vec<f64>> = (0..n).map(|i| jv[i * n..(i + 1) * n].to_vec()).collect();
-                let sigma_min = crate::numeric_rank(&rows, crate::RankTolerance::default())
-                    .ok()
-                    .and_then(|i| i.singular_values.last().copied())
-                    .unwrap_or(f64::NAN);
-                return Err(LieError::SingularJacobian { x, sigma_min });
-            };
-            let mut step = 1.0;
-            let mut accepted = false;
-            for _ in 0..30 {
-                let trial: Vec<f64> = x.iter().zip(dx.iter()).map(|(a, d)| a - step * d).collect();
-                let rt = residual(&trial, &mut tz);
-                if rt.is_finite() && rt < rn {
-                    x = trial;
-                    rn = rt;
-                    accepted = true;
-                    break;
-                }
-                step *= 0.5;
-            }
-            if !accepted {
-                break;
-            }
-        }
-        Err(LieError::NewtonDidNotConverge {
-            z: z.to_vec(),
-            x,
-            residual: rn,
-            iterations: opts.max_iterations,
-        })
+        crate::inverse::newton_inverse(
+            self.n,
+            z,
+            guess,
+            opts,
+            false,
+            |x, out| self.t(x, out),
+            |x, out| self.jacobian(x, out),
+        )
     }
 }

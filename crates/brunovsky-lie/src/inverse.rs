@@ -4,8 +4,8 @@
 
 use std::collections::{BTreeSet, HashMap};
 
+use brunovsky_sym::{Convergence, FnSystem, LineSearch, Newton, NewtonStatus, NewtonWorkspace, inf_norm};
 use brunovsky_sym::{Expr, Symbol};
-use nalgebra::{DMatrix, DVector};
 
 use crate::lie::tidy;
 use crate::numeric::{NumFn, RankTolerance, numeric_rank};
@@ -239,88 +239,24 @@ impl NewtonMaps {
         })
     }
 
-    /// Damped Newton: $x \leftarrow x - s\,J(x)^{-1}(T(x) - z)$ with $s$ halved
-    /// until the residual decreases.
+    /// Damped Newton ([`newton_inverse`] with the stall-at-rounding rule): $T$ and
+    /// $\partial T/\partial x$ evaluated by the two [`NumFn`]s.
     pub(crate) fn solve(
         &mut self,
         z: &[f64],
         guess: &[f64],
         opts: &NewtonOptions,
     ) -> Result<NewtonSolution, LieError> {
-        opts.validate()?;
-        let n = self.n;
-        let mut x = guess.to_vec();
-        let znorm = z.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-        let goal = opts.tol * (1.0 + znorm);
-        let mut r = self.residual(&x, z);
-        let mut rn = inf_norm(&r);
-        for it in 0..=opts.max_iterations {
-            if !rn.is_finite() {
-                break;
-            }
-            if rn <= goal {
-                return Ok(NewtonSolution {
-                    x,
-                    iterations: it,
-                    residual: rn,
-                });
-            }
-            if it == opts.max_iterations {
-                break;
-            }
-            let jv = self.jac.eval_vec(&x);
-            let j = DMatrix::from_row_slice(n, n, &jv);
-            let rhs = DVector::from_column_slice(&r);
-            let Some(dx) = j
-                .clone()
-                .lu()
-                .solve(&rhs)
-                .filter(|d| d.iter().all(|v| v.is_finite()))
-            else {
-                let rows: Vec<Vec<f64>> = (0..n).map(|i| jv[i * n..(i + 1) * n].to_vec()).collect();
-                let smin = numeric_rank(&rows, RankTolerance::default())
-                    .ok()
-                    .and_then(|i| i.singular_values.last().copied())
-                    .unwrap_or(f64::NAN);
-                return Err(LieError::SingularJacobian { x, sigma_min: smin });
-            };
-            let mut step = 1.0;
-            let mut accepted = false;
-            for _ in 0..30 {
-                let trial: Vec<f64> = x.iter().zip(dx.iter()).map(|(a, d)| a - step * d).collect();
-                let rt = self.residual(&trial, z);
-                let rtn = inf_norm(&rt);
-                if rtn.is_finite() && rtn < rn {
-                    x = trial;
-                    r = rt;
-                    rn = rtn;
-                    accepted = true;
-                    break;
-                }
-                step *= 0.5;
-            }
-            if !accepted {
-                // no step decreases the residual: at a root to rounding when the full Newton
-                // step is already at the rounding level of x (the residual's own floor is then
-                // eps times the size of T's terms, which may exceed tol (1 + |z|))
-                let xn = x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-                let dn = dx.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-                if dn <= STEP_AT_ROUNDING * (1.0 + xn) {
-                    return Ok(NewtonSolution {
-                        x,
-                        iterations: it + 1,
-                        residual: rn,
-                    });
-                }
-                break;
-            }
-        }
-        Err(LieError::NewtonDidNotConverge {
-            z: z.to_vec(),
-            x,
-            residual: rn,
-            iterations: opts.max_iterations,
-        })
+        let (t, jac) = (&mut self.t, &mut self.jac);
+        newton_inverse(
+            self.n,
+            z,
+            guess,
+            opts,
+            true,
+            |x, out| out.copy_from_slice(&t.eval_vec(x)),
+            |x, out| out.copy_from_slice(&jac.eval_vec(x)),
+        )
     }
 
     /// [`NewtonMaps::solve`] from `guess`, first directly with at most
@@ -359,19 +295,93 @@ impl NewtonMaps {
             iterations: 0,
         })
     }
-
-    fn residual(&mut self, x: &[f64], z: &[f64]) -> Vec<f64> {
-        let mut t = self.t.eval_vec(x);
-        for (ti, zi) in t.iter_mut().zip(z) {
-            *ti -= zi;
-        }
-        t
-    }
 }
 
-fn inf_norm(v: &[f64]) -> f64 {
-    v.iter()
-        .fold(0.0f64, |a, x| if x.is_nan() { f64::NAN } else { a.max(x.abs()) })
+/// $x = T^{-1}(z)$ by [`brunovsky_sym::Newton`] on $F(x) = T(x) - z$ from `guess`, the one Newton
+/// of [`crate::FeedbackLinearization::inverse_newton`], its round-trip check and
+/// [`crate::CompiledTuple::inverse_newton`] (`t(x, out)` writes $T(x)$, `jac(x, out)` writes
+/// $\partial T/\partial x$ row-major):
+/// - converged when $\|T(x) - z\|_\infty \le$ `opts.tol` $(1 + \|z\|_\infty)$, tested before each
+///   step ([`Convergence::Residual`]);
+/// - damping $s = 1, \tfrac12, \dots$ (30 values) until the residual decreases
+///   ([`LineSearch::Halving`]);
+/// - with `stall_at_rounding`, a step that no damping makes decrease the residual and that is
+///   already at most [`STEP_AT_ROUNDING`] $(1 + \|x\|_\infty)$ means $x$ is a root to rounding;
+/// - a non-finite $J$ is left to the LU (a non-finite step is a singular Jacobian).
+///
+/// # Errors
+/// [`LieError::InvalidTolerance`] when `opts` fails [`NewtonOptions::validate`];
+/// [`LieError::SingularJacobian`] (with $\sigma_{\min}(J)$); otherwise
+/// [`LieError::NewtonDidNotConverge`] with the last iterate and residual.
+pub(crate) fn newton_inverse(
+    n: usize,
+    z: &[f64],
+    guess: &[f64],
+    opts: &NewtonOptions,
+    stall_at_rounding: bool,
+    mut t: impl FnMut(&[f64], &mut [f64]),
+    mut jac: impl FnMut(&[f64], &mut [f64]),
+) -> Result<NewtonSolution, LieError> {
+    opts.validate()?;
+    let znorm = z.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let goal = opts.tol * (1.0 + znorm);
+    let mut x = guess.to_vec();
+    let mut residual = |x: &[f64], f: &mut [f64]| {
+        t(x, f);
+        for (fi, zi) in f.iter_mut().zip(z) {
+            *fi -= zi;
+        }
+    };
+    let not_converged = |x: Vec<f64>, residual: f64| LieError::NewtonDidNotConverge {
+        z: z.to_vec(),
+        x,
+        residual,
+        iterations: opts.max_iterations,
+    };
+    if !goal.is_finite() {
+        // an infinite z: no finite residual can meet it
+        let mut f = vec![0.0; n];
+        residual(&x, &mut f);
+        return Err(not_converged(x, inf_norm(&f)));
+    }
+    let newton = Newton {
+        tol: goal,
+        max_iterations: opts.max_iterations,
+        line_search: LineSearch::Halving {
+            max_trials: 30,
+            accept_equal_at_tol: false,
+        },
+        convergence: Convergence::Residual,
+        stall_step_rtol: stall_at_rounding.then_some(STEP_AT_ROUNDING),
+        accept_at_floor: false,
+        require_finite_jacobian: false,
+    };
+    let mut ws = NewtonWorkspace::new(n);
+    let mut sys = FnSystem(residual, |x: &[f64], _f: &mut [f64], j: &mut [f64]| jac(x, j));
+    let rep = newton
+        .solve(&mut sys, &mut x, &mut ws)
+        .map_err(|e| LieError::InvalidTolerance {
+            name: "NewtonOptions".into(),
+            value: goal,
+            valid: e.to_string(),
+        })?;
+    match rep.status {
+        NewtonStatus::Converged => Ok(NewtonSolution {
+            x,
+            iterations: rep.iterations,
+            residual: rep.residual,
+        }),
+        NewtonStatus::SingularJacobian => {
+            let jv = ws.jacobian();
+            let rows: Vec<Vec<f64>> = (0..n).map(|i| jv[i * n..(i + 1) * n].to_vec()).collect();
+            let sigma_min = numeric_rank(&rows, RankTolerance::default())
+                .ok()
+                .and_then(|i| i.singular_values.last().copied())
+                .unwrap_or(f64::NAN);
+            Err(LieError::SingularJacobian { x, sigma_min })
+        }
+        _ => Err(not_converged(x, rep.residual)),
+    }
 }
 
 /// A symbol named `base` (or `base_1`, `base_2`, … when taken).
