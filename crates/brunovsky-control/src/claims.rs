@@ -12,7 +12,7 @@
 use std::collections::{BTreeMap, HashMap};
 
 use brunovsky_lie::{ControlAffine, Derivation, LieChain, Region, ZeroCheck, lie_bracket, lie_derivative};
-use brunovsky_sym::{Expr, Symbol};
+use brunovsky_sym::{Expr, Symbol, line_col};
 use serde::Deserialize;
 
 use crate::ControlError;
@@ -354,14 +354,6 @@ fn exact(
         error: None,
         derived,
     }
-}
-
-/// 1-based line and column (in characters) of byte offset `at` of `src`.
-fn line_col(src: &str, at: usize) -> (usize, usize) {
-    let before = &src[..at.min(src.len())];
-    let line = before.matches('\n').count() + 1;
-    let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
-    (line, column)
 }
 
 fn labelled(prefix: &str, claimed: Vec<Expr>, derived: &[Expr]) -> Vec<(String, Expr, Expr)> {

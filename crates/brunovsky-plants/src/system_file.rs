@@ -27,7 +27,7 @@ use std::ops::Range;
 use std::path::Path;
 
 use brunovsky_lie::ControlAffine;
-use brunovsky_sym::{Expr, SymError, Symbol};
+use brunovsky_sym::{Expr, SymError, Symbol, line_col};
 use serde::Deserialize;
 use serde::de::{Deserializer, SeqAccess, Visitor};
 use toml::Spanned;
@@ -652,16 +652,6 @@ impl Cx<'_> {
 }
 
 /// 1-based line and column (characters) of byte offset `at` in `src`.
-fn line_col(src: &str, at: usize) -> (usize, usize) {
-    let at = at.min(src.len());
-    let at = (0..=at).rev().find(|&i| src.is_char_boundary(i)).unwrap_or(0);
-    let before = &src[..at];
-    let line = before.matches('\n').count() + 1;
-    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
-    let column = src[line_start..at].chars().count() + 1;
-    (line, column)
-}
-
 fn is_ident_char(c: char) -> bool {
     c.is_ascii_alphanumeric() || c == '_'
 }
@@ -693,15 +683,6 @@ fn find_identifier(text: &str, name: &str) -> Option<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn line_col_counts_from_one() {
-        let s = "ab\ncd\n";
-        assert_eq!(line_col(s, 0), (1, 1));
-        assert_eq!(line_col(s, 1), (1, 2));
-        assert_eq!(line_col(s, 3), (2, 1));
-        assert_eq!(line_col(s, 6), (3, 1));
-    }
 
     #[test]
     fn identifiers_are_found_whole() {

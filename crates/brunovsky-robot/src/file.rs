@@ -33,6 +33,7 @@
 use std::collections::HashMap;
 use std::path::Path;
 
+use brunovsky_sym::line_col;
 use serde::Deserialize;
 use serde::de::{self, Visitor};
 use toml::Spanned;
@@ -158,15 +159,6 @@ struct RobotDoc {
     #[serde(default)]
     tool: Option<ToolDoc>,
     joint: Spanned<Vec<JointDoc>>,
-}
-
-fn line_col(src: &str, at: usize) -> (usize, usize) {
-    let at = at.min(src.len());
-    let at = (0..=at).rev().find(|&i| src.is_char_boundary(i)).unwrap_or(0);
-    let before = &src[..at];
-    let line = before.matches('\n').count() + 1;
-    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
-    (line, src[line_start..at].chars().count() + 1)
 }
 
 /// The key of a `key = value` line at byte offset `at`, if that line has one.

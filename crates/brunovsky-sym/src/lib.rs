@@ -32,6 +32,7 @@ pub mod modular;
 mod newton;
 mod ops;
 pub mod parse;
+mod position;
 mod print;
 mod rational;
 pub mod scalar;
@@ -54,6 +55,7 @@ pub use newton::{
     inf_norm,
 };
 pub use parse::parse;
+pub use position::line_col;
 pub use scalar::Scalar;
 pub use simplify::{EXPANSION_BUDGET, SIMPLIFY_MEMO_MAX_ENTRIES};
 pub use zero::{ZeroMethod, ZeroVerdict};
