@@ -70,3 +70,58 @@ fn compiled_tuple_evaluation_does_not_allocate() {
     assert!(acc.is_finite());
     assert_eq!(after - before, 0, "allocations during 1000 evaluations");
 }
+
+/// `brunovsky_sym::Newton` with one workspace: repeated solves of $T(x) = z$ on the compiled
+/// tuple (its `t` and `jacobian` write into the solver's buffers) allocate nothing, for every
+/// line search.
+#[test]
+fn repeated_newton_solves_on_the_compiled_tuple_do_not_allocate() {
+    use brunovsky_sym::{FnSystem, LineSearch, Newton, NewtonWorkspace};
+    let sys = common::flexible_joint(true);
+    let fl = FeedbackLinearization::new(&sys, &Expr::sym("x2")).unwrap();
+    let ct = fl.compile().unwrap();
+    let target = [0.5, 1.0, 1.0, 2.0];
+    let mut z = [0.0; 4];
+    ct.t(&target, &mut z);
+    let mut jac = [0.0; 16];
+    ct.jacobian(&target, &mut jac); // sizes the per-thread scratch
+    let mut ws = NewtonWorkspace::new(4);
+    let searches = [
+        LineSearch::Full,
+        LineSearch::ARMIJO,
+        LineSearch::Halving {
+            max_trials: 30,
+            accept_equal_at_tol: false,
+        },
+    ];
+    COUNTING.with(|c| c.set(true));
+    let before = ALLOCS.load(Ordering::Relaxed);
+    let mut converged = 0;
+    let mut worst = 0.0f64;
+    for k in 0..60 {
+        let mut sys = FnSystem(
+            |x: &[f64], f: &mut [f64]| {
+                ct.t(x, f);
+                for (fi, zi) in f.iter_mut().zip(&z) {
+                    *fi -= zi;
+                }
+            },
+            |x: &[f64], _f: &mut [f64], j: &mut [f64]| ct.jacobian(x, j),
+        );
+        let mut x = [0.4 + 0.002 * k as f64, 0.9, 1.1, 1.9];
+        let opts = Newton {
+            tol: 1e-10,
+            line_search: searches[k % 3],
+            ..Newton::default()
+        };
+        if opts.solve(&mut sys, &mut x, &mut ws).is_ok_and(|r| r.converged()) {
+            converged += 1;
+            worst = x.iter().zip(&target).fold(worst, |m, (a, b)| m.max((a - b).abs()));
+        }
+    }
+    let after = ALLOCS.load(Ordering::Relaxed);
+    COUNTING.with(|c| c.set(false));
+    assert_eq!(after - before, 0, "allocations in 60 Newton solves");
+    assert_eq!(converged, 60);
+    assert!(worst < 1e-8, "{worst}");
+}
