@@ -116,7 +116,10 @@ fn repeated_newton_solves_on_the_compiled_tuple_do_not_allocate() {
         };
         if opts.solve(&mut sys, &mut x, &mut ws).is_ok_and(|r| r.converged()) {
             converged += 1;
-            worst = x.iter().zip(&target).fold(worst, |m, (a, b)| m.max((a - b).abs()));
+            worst = x
+                .iter()
+                .zip(&target)
+                .fold(worst, |m, (a, b)| m.max((a - b).abs()));
         }
     }
     let after = ALLOCS.load(Ordering::Relaxed);
