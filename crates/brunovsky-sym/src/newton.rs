@@ -303,7 +303,7 @@ impl Newton {
         }
         match self.line_search {
             LineSearch::Full => {}
-            LineSearch::Halving { max_trials, .. } if max_trials == 0 => {
+            LineSearch::Halving { max_trials: 0, .. } => {
                 return Err(invalid("LineSearch::Halving.max_trials", 0.0, "at least 1"));
             }
             LineSearch::Halving { .. } => {}
@@ -405,9 +405,9 @@ impl Newton {
             ws.step.copy_from_slice(&ws.f);
             let solved = lu_solve(n, &mut ws.lu, &mut ws.pivots, &mut ws.step)
                 && ws.step.iter().all(|v| v.is_finite());
-            if !solved
-                && !(sys.singular_step(&ws.j, &ws.f, &mut ws.step) && ws.step.iter().all(|v| v.is_finite()))
-            {
+            let stepped = solved
+                || (sys.singular_step(&ws.j, &ws.f, &mut ws.step) && ws.step.iter().all(|v| v.is_finite()));
+            if !stepped {
                 return done(NewtonStatus::SingularJacobian, it + 1, r, step_norm);
             }
             step_norm = inf_norm(&ws.step);
@@ -502,7 +502,8 @@ impl Newton {
 /// Solves $A y = b$ in place ($A$ row-major `n * n`, overwritten by its LU factors; `b`
 /// overwritten by $y$) by Gaussian elimination with partial pivoting, performing the operations
 /// of nalgebra 0.35's `LU::new(a).solve_mut(b)` in the same order (so the results agree bit for
-/// bit). `false` when a pivot is exactly zero.
+/// bit: `y += a * x` is nalgebra's `a * x + y`, IEEE addition being commutative). `false` when
+/// a pivot is exactly zero.
 fn lu_solve(n: usize, a: &mut [f64], pivots: &mut [usize], b: &mut [f64]) -> bool {
     let at = |r: usize, c: usize| r * n + c;
     for i in 0..n {
@@ -533,7 +534,7 @@ fn lu_solve(n: usize, a: &mut [f64], pivots: &mut [usize], b: &mut [f64]) -> boo
         for c in i + 1..n {
             let p = -a[at(i, c)];
             for r in i + 1..n {
-                a[at(r, c)] = p * a[at(r, i)] + a[at(r, c)];
+                a[at(r, c)] += p * a[at(r, i)];
             }
         }
     }
@@ -544,7 +545,7 @@ fn lu_solve(n: usize, a: &mut [f64], pivots: &mut [usize], b: &mut [f64]) -> boo
     for i in 0..n.saturating_sub(1) {
         let coeff = -b[i];
         for r in i + 1..n {
-            b[r] = coeff * a[at(r, i)] + b[r];
+            b[r] += coeff * a[at(r, i)];
         }
     }
     // U
@@ -556,7 +557,7 @@ fn lu_solve(n: usize, a: &mut [f64], pivots: &mut [usize], b: &mut [f64]) -> boo
         let coeff = b[i] / diag;
         b[i] = coeff;
         for r in 0..i {
-            b[r] = -coeff * a[at(r, i)] + b[r];
+            b[r] += -coeff * a[at(r, i)];
         }
     }
     true
