@@ -14,7 +14,7 @@ use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 
 fn derivation(c: &mut Criterion) {
     let sys = fixture::system();
-    let h = Expr::symbol(&sys.states[1]);
+    let h = Expr::symbol(&sys.states()[1]);
     let region = Region::cube(4, -1.0, 1.0).expect("a region");
     let (_, _, fl) = fixture::derive(&sys);
     let mut g = c.benchmark_group("flexible_joint_derivation");

@@ -38,7 +38,7 @@ fn scaling(c: &mut Criterion) {
         let region = Region::new(vec![(-2.0, 2.0); n])
             .expect("a region")
             .with_random(64, 1);
-        let h = sys.outputs.first().cloned();
+        let h = sys.outputs().first().cloned();
         g.bench_function(BenchmarkId::new("full", format!("n={n}")), |b| {
             b.iter(|| Derivation::run(black_box(&sys), h.as_ref(), &region).expect("runs"))
         });

@@ -222,7 +222,7 @@ fn main() {
     }
     if want("rust_derivation_full") {
         let region = lie::Region::cube(4, -1.0, 1.0).expect("a region");
-        let h = Expr::symbol(&sys.states[1]);
+        let h = Expr::symbol(&sys.states()[1]);
         let t = measure(
             || {
                 drop(black_box(
@@ -253,7 +253,7 @@ fn main() {
         for family in [Family::TrigChain, Family::PolyChain] {
             const N: usize = 8;
             let fsys = load_family(family, N).expect("family member");
-            let lin = lie::FeedbackLinearization::new(&fsys, &fsys.outputs[0]).expect("r = n");
+            let lin = lie::FeedbackLinearization::new(&fsys, &fsys.outputs()[0]).expect("r = n");
             let ctrl =
                 FeedbackLinearizingController::<N>::new(&lin, nalgebra::SVector::<f64, N>::repeat(-1.0))
                     .expect("compiles");
@@ -279,18 +279,18 @@ fn main() {
         // JIT_AFTER_EVALUATIONS calls) and on native code (after)
         let mut field: Vec<Expr> = Vec::new();
         for i in 0..4 {
-            field.push(sys.f[i].clone() + sys.g[0][i].clone() * Expr::symbol(&sys.inputs[0]));
+            field.push(sys.f()[i].clone() + sys.g()[0][i].clone() * Expr::symbol(&sys.inputs()[0]));
         }
         let mut all = field.clone();
         all.extend(
-            brunovsky::sym::jacobian(&field, &sys.states)
+            brunovsky::sym::jacobian(&field, sys.states())
                 .into_iter()
                 .flatten(),
         );
-        let mut inputs = sys.states.clone();
-        inputs.extend(sys.inputs.iter().cloned());
+        let mut inputs = sys.states().to_vec();
+        inputs.extend(sys.inputs().iter().cloned());
         let mut args = vec![0.0; 5];
-        for (p, v) in &sys.params {
+        for (p, v) in sys.params() {
             inputs.push(p.clone());
             args.push(v.expect("bound"));
         }

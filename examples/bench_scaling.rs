@@ -338,7 +338,7 @@ fn one(path: &Path) -> Result<String, String> {
     let region = Region::new(vec![BOX; sys.n()])
         .map_err(|e| e.to_string())?
         .with_random(RANDOM_POINTS, SEED);
-    let output = sys.outputs.first().cloned();
+    let output = sys.outputs().first().cloned();
     let t1 = Instant::now();
     let d = Derivation::run(&sys, output.as_ref(), &region).map_err(|e| e.to_string())?;
     let t2 = Instant::now();

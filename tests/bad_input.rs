@@ -1019,7 +1019,7 @@ fn relative_degree_undefined_at_point() {
         .with_grid(0)
         .with_random(0, 1)
         .with_points(vec![origin.clone(), near]);
-    let rd = relative_degree(&sys, &sys.outputs[0], Some(&region), RankTolerance::default()).unwrap();
+    let rd = relative_degree(&sys, &sys.outputs()[0], Some(&region), RankTolerance::default()).unwrap();
     assert_eq!(rd.r, 3);
     assert!(rd.leading_depends_on_states);
     assert_eq!(rd.points, 2);
@@ -1038,7 +1038,7 @@ f = ["-x1", "0"]
 g = ["0", "1"]
 "#;
     let sys = sys_of(text);
-    let e = relative_degree(&sys, &sys.outputs[0], None, RankTolerance::default()).unwrap_err();
+    let e = relative_degree(&sys, &sys.outputs()[0], None, RankTolerance::default()).unwrap_err();
     assert!(
         matches!(&e, LieError::NoRelativeDegree { output, n: 2 } if output == "x1"),
         "{e:?}"
@@ -1048,7 +1048,7 @@ g = ["0", "1"]
 
 fn relative_degree_below_n() {
     let sys = sys_of(BALL_AND_BEAM);
-    let e = FeedbackLinearization::new(&sys, &sys.outputs[0]).unwrap_err();
+    let e = FeedbackLinearization::new(&sys, &sys.outputs()[0]).unwrap_err();
     assert!(
         matches!(e, LieError::RelativeDegreeBelowN { r: 3, n: 4, .. }),
         "{e:?}"
@@ -1125,7 +1125,7 @@ fn singular_set_in_region() {
 
 fn beta_at_singular_point() {
     let sys = sys_of(CUBIC);
-    let lin = FeedbackLinearization::new(&sys, &sys.outputs[0]).unwrap();
+    let lin = FeedbackLinearization::new(&sys, &sys.outputs()[0]).unwrap();
     let at = HashMap::from([(Symbol::new("x1"), 1.0), (Symbol::new("x2"), 0.0)]);
     let lg = lin.lg_lf.eval(&at).unwrap();
     assert_eq!(lg, 0.0, "L_g L_f h = 3 x2^2 vanishes at x2 = 0");
@@ -1143,7 +1143,8 @@ fn beta_at_singular_point() {
 
 fn closed_loop_at_singular_point() {
     let sys = sys_of(CUBIC);
-    let ctrl = FeedbackLinearizingController::<2>::with_poles(&sys, &sys.outputs[0], &[-1.0, -2.0]).unwrap();
+    let ctrl =
+        FeedbackLinearizingController::<2>::with_poles(&sys, &sys.outputs()[0], &[-1.0, -2.0]).unwrap();
     let x0 = nalgebra::Vector2::new(1.0, 0.0);
     let e = compare_with_linear_model(&sys, &ctrl, None, &x0, &[0.0, 1.0], &DormandPrince45::default())
         .unwrap_err();
@@ -1159,7 +1160,7 @@ fn closed_loop_at_singular_point() {
 fn newton_outside_image() {
     // Khalil 13.1: T(x) = (x1, a sin x2) with a = 1 never reaches z2 = 2
     let sys = sys_of(KHALIL);
-    let lin = FeedbackLinearization::new(&sys, &sys.outputs[0]).unwrap();
+    let lin = FeedbackLinearization::new(&sys, &sys.outputs()[0]).unwrap();
     let e = lin
         .inverse_newton(&[0.0, 2.0], &[0.0, 0.0], &NewtonOptions::default())
         .unwrap_err();
@@ -1306,7 +1307,7 @@ fn bad_poles() {
     );
     names(&e.to_string(), &["conjugate"]);
     let sys = sys_of(KHALIL);
-    let e = FeedbackLinearizingController::<2>::with_poles(&sys, &sys.outputs[0], &[-1.0]).unwrap_err();
+    let e = FeedbackLinearizingController::<2>::with_poles(&sys, &sys.outputs()[0], &[-1.0]).unwrap_err();
     assert!(matches!(e, ControlError::PoleCount { n: 2, got: 1 }), "{e:?}");
 }
 
@@ -1332,7 +1333,7 @@ fn controller_parameters() {
 
 fn compile_non_finite_param() {
     let sys = sys_of(KHALIL);
-    let lin = FeedbackLinearization::new(&sys, &sys.outputs[0]).unwrap();
+    let lin = FeedbackLinearization::new(&sys, &sys.outputs()[0]).unwrap();
     let e = lin
         .compile_with(&BTreeMap::from([(Symbol::new("a"), f64::INFINITY)]))
         .unwrap_err();
@@ -1344,7 +1345,7 @@ fn compile_non_finite_param() {
     // a symbolic parameter left without a value
     let text = KHALIL.replace("a = 1.0", "a = \"symbolic\"");
     let sys = sys_of(&text);
-    let lin = FeedbackLinearization::new(&sys, &sys.outputs[0]).unwrap();
+    let lin = FeedbackLinearization::new(&sys, &sys.outputs()[0]).unwrap();
     let e = lin.compile().unwrap_err();
     assert!(
         matches!(&e, LieError::UnboundParameters { names: n, .. } if n == &["a".to_string()]),
@@ -1395,7 +1396,7 @@ fn rank_tolerance_invalid() {
             rtol,
         );
         invalid_tolerance(
-            relative_degree(&sys, &sys.outputs[0], Some(&region), tol),
+            relative_degree(&sys, &sys.outputs()[0], Some(&region), tol),
             "RankTolerance.rtol",
             rtol,
         );
@@ -1404,7 +1405,7 @@ fn rank_tolerance_invalid() {
 
 fn newton_and_round_trip_tolerance() {
     let sys = sys_of(KHALIL);
-    let lin = FeedbackLinearization::new(&sys, &sys.outputs[0]).unwrap();
+    let lin = FeedbackLinearization::new(&sys, &sys.outputs()[0]).unwrap();
     let region = Region::cube(2, -1.0, 1.0).unwrap();
     // round-trip tol NaN used to give holds = true
     for tol in [f64::NAN, -1e-9, 0.0, f64::INFINITY] {

@@ -405,24 +405,29 @@ fn check_load(text: &str) -> Result<(), TestCaseError> {
         Ok(sys) => {
             let n = sys.n();
             prop_assert!(n >= 1);
-            prop_assert_eq!(sys.f.len(), n);
-            prop_assert_eq!(sys.g.len(), sys.inputs.len());
-            for col in &sys.g {
+            prop_assert_eq!(sys.f().len(), n);
+            prop_assert_eq!(sys.g().len(), sys.inputs().len());
+            for col in sys.g() {
                 prop_assert_eq!(col.len(), n);
             }
             // numbers in, numbers or a typed error out
             let mut at: HashMap<Symbol, f64> = sys
-                .params
+                .params()
                 .iter()
                 .filter_map(|(p, v)| v.map(|v| (p.clone(), v)))
                 .collect();
-            for s in &sys.states {
+            for s in sys.states() {
                 at.insert(s.clone(), 0.25);
             }
-            for p in sys.params.keys() {
+            for p in sys.params().keys() {
                 at.entry(p.clone()).or_insert(1.5);
             }
-            for e in sys.f.iter().chain(sys.g.iter().flatten()).chain(&sys.outputs) {
+            for e in sys
+                .f()
+                .iter()
+                .chain(sys.g().iter().flatten())
+                .chain(sys.outputs())
+            {
                 if let Ok(v) = e.eval(&at) {
                     prop_assert!(!v.is_nan(), "{} evaluated to NaN", e);
                 }
@@ -480,7 +485,7 @@ fn shipped_files_load() {
 /// The flexible joint's tuple with symbolic parameters, derived once.
 static FLEX: LazyLock<FeedbackLinearization> = LazyLock::new(|| {
     let sys = FlexibleJoint::symbolic().control_affine().unwrap();
-    FeedbackLinearization::new(&sys, &sys.outputs[0]).unwrap()
+    FeedbackLinearization::new(&sys, &sys.outputs()[0]).unwrap()
 });
 
 fn flex_params() -> impl Strategy<Value = FlexibleJointParams> {
@@ -523,7 +528,7 @@ proptest! {
         // the same through the symbolic tuple's Newton (numeric plant: every parameter bound)
         let fj = FlexibleJoint::new(p).unwrap();
         let sys = fj.control_affine();
-        let lin = FeedbackLinearization::new(&sys, &sys.outputs[0]).unwrap();
+        let lin = FeedbackLinearization::new(&sys, &sys.outputs()[0]).unwrap();
         let xs = lin.inverse_closed_form(&z).unwrap().expect("closed form");
         for i in 0..4 {
             prop_assert!((xs[i] - x[i]).abs() <= 1e-10 * scale);
@@ -585,14 +590,18 @@ where
         );
     }
     // the ControlAffine the Lie tools see: f + sum_j g_j u_j with the bound parameters
-    let mut at_sys: HashMap<Symbol, f64> = sys.params.iter().map(|(p, v)| (p.clone(), v.unwrap())).collect();
-    for (s, xi) in sys.states.iter().zip(x.iter()) {
+    let mut at_sys: HashMap<Symbol, f64> = sys
+        .params()
+        .iter()
+        .map(|(p, v)| (p.clone(), v.unwrap()))
+        .collect();
+    for (s, xi) in sys.states().iter().zip(x.iter()) {
         at_sys.insert(s.clone(), *xi);
     }
     for i in 0..N {
-        let mut acc = sys.f[i].eval(&at_sys).unwrap();
+        let mut acc = sys.f()[i].eval(&at_sys).unwrap();
         for j in 0..M {
-            acc += sys.g[j][i].eval(&at_sys).unwrap() * u[j];
+            acc += sys.g()[j][i].eval(&at_sys).unwrap() * u[j];
         }
         prop_assert!(
             close(acc, xdot[i], 1e-12),

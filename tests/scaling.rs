@@ -48,11 +48,11 @@ fn check(family: Family, n: usize) {
     // independent numeric check: d/dt T(x) along x' = f + g u is (T_2, ..., T_n, v) with
     // v = (u - alpha)/beta. Central differences of step h have error ~ h^2 |T'''| plus
     // rounding ~ eps |T| / h; with h = 1e-4 both are below 1e-6 of the scale of T here
-    let states = &sys.states;
+    let states = sys.states();
     for x in points(n, 4) {
         let at: HashMap<Symbol, f64> = states.iter().cloned().zip(x.iter().copied()).collect();
-        let f = eval_all(&sys.f, &at);
-        let g = eval_all(&sys.g[0], &at);
+        let f = eval_all(sys.f(), &at);
+        let g = eval_all(&sys.g()[0], &at);
         let z = eval_all(&t.t, &at);
         let alpha = t.alpha.eval(&at).unwrap();
         let beta = t.beta.eval(&at).unwrap();

@@ -157,7 +157,7 @@ pub fn system() -> ControlAffine {
 
 /// What `sympy_derivation.py` derives, in `brunovsky-lie`. Returns `(det M, ranks, tuple)`.
 pub fn derive(sys: &ControlAffine) -> (Expr, Vec<Option<usize>>, FeedbackLinearization) {
-    let (f, g, x) = (&sys.f, &sys.g[0], &sys.states);
+    let (f, g, x) = (sys.f(), &sys.g()[0], sys.states());
     let ad = lie::ad_chain(f, g, 3, x);
     // M has the fields as columns; det M = det M^T.
     let det_m = lie::determinant(&ad);

@@ -48,14 +48,14 @@ pub fn region_for(
             format!("{samples} is too many: at most {MAX_SAMPLES}"),
         ));
     }
-    let bounds = args::state_box_over("--box", region_box, &sys.states, base)?;
+    let bounds = args::state_box_over("--box", region_box, sys.states(), base)?;
     Ok(Region::new(bounds)?.with_random(samples, seed))
 }
 
 /// Values of the states (from `--at`) and of every bound parameter.
 pub fn bindings_at(sys: &ControlAffine, x: &[f64], what: &str) -> Result<HashMap<Symbol, f64>> {
-    let mut b: HashMap<Symbol, f64> = sys.states.iter().cloned().zip(x.iter().copied()).collect();
-    for (p, v) in &sys.params {
+    let mut b: HashMap<Symbol, f64> = sys.states().iter().cloned().zip(x.iter().copied()).collect();
+    for (p, v) in sys.params() {
         match v {
             Some(v) => {
                 b.insert(p.clone(), *v);
@@ -102,7 +102,7 @@ pub fn run(o: &AnalyzeOpts<'_>) -> Result<String> {
     let region = region_for(&sys, &file.region, o.region_box, o.samples, o.seed)?;
     let output = match o.output {
         Some(text) => Some(parse_expr_for(&sys, "--output", text)?),
-        None => sys.outputs.first().cloned(),
+        None => sys.outputs().first().cloned(),
     };
     let d = Derivation::run(&sys, output.as_ref(), &region)?;
     let io = io_part(&d, &region);
@@ -123,7 +123,7 @@ pub fn run(o: &AnalyzeOpts<'_>) -> Result<String> {
                 body.push_str(&io.text());
             }
             let mut s = if o.format == Format::Markdown {
-                format!("# Analysis of {}\n\n```text\n{}```\n", sys.name, body)
+                format!("# Analysis of {}\n\n```text\n{}```\n", sys.name(), body)
             } else {
                 body
             };
@@ -373,10 +373,10 @@ pub fn json_of(d: &Derivation) -> Value {
         .collect();
     let t = d.tuple.as_ref();
     let mut v = json!({
-        "system": d.system.name,
-        "states": d.system.states.iter().map(|s| s.name()).collect::<Vec<_>>(),
-        "f": exprs_json(&d.system.f),
-        "g": exprs_json(&d.system.g[0]),
+        "system": d.system.name(),
+        "states": d.system.states().iter().map(|s| s.name()).collect::<Vec<_>>(),
+        "f": exprs_json(d.system.f()),
+        "g": exprs_json(&d.system.g()[0]),
         "ad": d.ad.iter().map(|v| exprs_json(v)).collect::<Vec<_>>(),
         "M": c.matrix.iter().map(|r| exprs_json(r)).collect::<Vec<_>>(),
         "det_M": c.det.as_ref().map(expr_json),
@@ -514,7 +514,7 @@ fn io_part(d: &Derivation, region: &Region) -> Option<IoPart> {
                         q.clone(),
                         vec![],
                         vec![],
-                        d.system.params.clone(),
+                        d.system.params().clone(),
                     );
                     match zsys.map_err(CliError::from).and_then(|zs| {
                         brunovsky_control::linearize_at(
@@ -609,7 +609,7 @@ fn analyze_mimo(sys: &ControlAffine, base: &[Option<(f64, f64)>], o: &AnalyzeOpt
             "--format",
             format!(
                 "analyze of a multi-input system (`{}` has {} inputs) writes text, json or markdown",
-                sys.name,
+                sys.name(),
                 sys.m()
             ),
         ));
@@ -618,7 +618,7 @@ fn analyze_mimo(sys: &ControlAffine, base: &[Option<(f64, f64)>], o: &AnalyzeOpt
     let tol = brunovsky_lie::RankTolerance::default();
     let c = brunovsky_lie::controllability(sys, &region, tol)?;
     let acc = brunovsky_lie::accessibility(sys, &region, tol)?;
-    let mut outputs = sys.outputs.clone();
+    let mut outputs = sys.outputs().to_vec();
     if let Some(text) = o.output {
         outputs = text
             .split(';')
@@ -725,7 +725,7 @@ fn analyze_mimo(sys: &ControlAffine, base: &[Option<(f64, f64)>], o: &AnalyzeOpt
         None => None,
     };
     let mut v = json!({
-        "system": sys.name,
+        "system": sys.name(),
         "inputs": sys.m(),
         "region": region.bounds,
         "sample_points": c.region.points,
@@ -759,7 +759,7 @@ fn analyze_mimo(sys: &ControlAffine, base: &[Option<(f64, f64)>], o: &AnalyzeOpt
     Ok(match o.format {
         Format::Json => serde_json::to_string_pretty(&v).unwrap_or_default() + "\n",
         _ => {
-            let mut s = format!("system: {} ({} inputs)\n", sys.name, sys.m());
+            let mut s = format!("system: {} ({} inputs)\n", sys.name(), sys.m());
             s.push_str(&format!(
                 "rank of the controllability matrix [ad_f^k g_j, k < n]: {} of {n} ({}); not a controllability test of the nonlinear system\n",
                 c.region.generic_rank, c.method
@@ -826,7 +826,7 @@ fn analyze_mimo(sys: &ControlAffine, base: &[Option<(f64, f64)>], o: &AnalyzeOpt
                 }
             }
             if o.format == Format::Markdown {
-                format!("# Analysis of {}\n\n```text\n{s}```\n", sys.name)
+                format!("# Analysis of {}\n\n```text\n{s}```\n", sys.name())
             } else {
                 s
             }
@@ -842,15 +842,15 @@ fn decoupling_certificate(
     region: &Region,
 ) -> Option<brunovsky_lie::BoxCertificate> {
     let det = vrd?.det.as_ref()?;
-    if sys.states.iter().all(|x| !det.depends_on(x)) {
+    if sys.states().iter().all(|x| !det.depends_on(x)) {
         return None;
     }
     let params: std::collections::BTreeMap<Symbol, f64> = sys
-        .params
+        .params()
         .iter()
         .map(|(p, v)| v.map(|v| (p.clone(), v)))
         .collect::<Option<_>>()?;
-    brunovsky_lie::certify_nonzero(det, &sys.states, &params, &region.bounds, &Default::default()).ok()
+    brunovsky_lie::certify_nonzero(det, sys.states(), &params, &region.bounds, &Default::default()).ok()
 }
 
 /// The multi-input linearization part of `analyze`: the input-state test (distributions `G_i`,
@@ -919,11 +919,11 @@ fn mimo_part(
     let det_certified = lin.as_ref().and_then(|l| {
         let det = l.singular_set.expr()?;
         let params: std::collections::BTreeMap<Symbol, f64> = sys
-            .params
+            .params()
             .iter()
             .map(|(p, v)| v.map(|v| (p.clone(), v)))
             .collect::<Option<_>>()?;
-        brunovsky_lie::certify_nonzero(det, &sys.states, &params, &region.bounds, &Default::default())
+        brunovsky_lie::certify_nonzero(det, sys.states(), &params, &region.bounds, &Default::default())
             .ok()
             .map(|c| c.nonzero)
     });
@@ -1039,10 +1039,10 @@ impl MimoPart {
                     "new_states": s.new_states.iter().map(|s| s.name()).collect::<Vec<_>>(),
                     "new_inputs": s.new_inputs.iter().map(|s| s.name()).collect::<Vec<_>>(),
                 })).collect::<Vec<_>>(),
-                "states": x.system.states.iter().map(|s| s.name()).collect::<Vec<_>>(),
-                "inputs": x.system.inputs.iter().map(|s| s.name()).collect::<Vec<_>>(),
-                "f": exprs_json(&x.system.f),
-                "g": x.system.g.iter().map(|gj| exprs_json(gj)).collect::<Vec<_>>(),
+                "states": x.system.states().iter().map(|s| s.name()).collect::<Vec<_>>(),
+                "inputs": x.system.inputs().iter().map(|s| s.name()).collect::<Vec<_>>(),
+                "f": exprs_json(x.system.f()),
+                "g": x.system.g().iter().map(|gj| exprs_json(gj)).collect::<Vec<_>>(),
                 "vector_relative_degree": x.after.r,
                 "decoupling_matrix": x.after.decoupling.iter().map(|row| exprs_json(row)).collect::<Vec<_>>(),
                 "decoupling_det": x.after.det.as_ref().map(expr_json),
@@ -1209,7 +1209,7 @@ impl MimoPart {
                 s.push_str(&format!(
                     "  extended system: states ({}), vector relative degree {:?}{}; det A = {}\n",
                     x.system
-                        .states
+                        .states()
                         .iter()
                         .map(|s| s.name())
                         .collect::<Vec<_>>()

@@ -49,7 +49,7 @@ pub fn run(a: &CodegenArgs) -> Result<String> {
     if sys.m() != 1 {
         return Err(CliError::Analysis(format!(
             "`{}` has {} inputs; codegen generates single-input controllers only (the library derives no multi-input state-feedback law to emit)",
-            sys.name,
+            sys.name(),
             sys.m()
         )));
     }

@@ -24,7 +24,7 @@ pub fn run(system: &str, region_box: Option<&str>, input: Option<&str>, format: 
     let file = load_file(system)?;
     let sys = file.system;
     crate::util::require_numbers(&sys, "finding equilibria")?;
-    let bounds = args::state_box_over("--box", region_box, &sys.states, &file.region)?;
+    let bounds = args::state_box_over("--box", region_box, sys.states(), &file.region)?;
     let u = match input {
         Some(text) => args::vector_n("--input", text, sys.m())?,
         None => vec![0.0; sys.m()],
@@ -63,7 +63,7 @@ pub fn run(system: &str, region_box: Option<&str>, input: Option<&str>, format: 
             }
         )
     };
-    let names: Vec<&str> = sys.states.iter().map(|s| s.name()).collect();
+    let names: Vec<&str> = sys.states().iter().map(|s| s.name()).collect();
     Ok(match format {
         Format::Json => {
             let eqs: Vec<_> = equilibria
@@ -85,7 +85,7 @@ pub fn run(system: &str, region_box: Option<&str>, input: Option<&str>, format: 
                 })
                 .collect();
             serde_json::to_string_pretty(&json!({
-                "system": sys.name,
+                "system": sys.name(),
                 "states": names,
                 "input": u,
                 "starts": report.starts,
@@ -112,7 +112,7 @@ pub fn run(system: &str, region_box: Option<&str>, input: Option<&str>, format: 
         Format::Text | Format::Markdown => {
             let mut s = format!(
                 "{}: {} equilibria in the box (input u = {:?}; {method}: {note})\n",
-                sys.name,
+                sys.name(),
                 equilibria.len(),
                 u
             );
@@ -163,7 +163,7 @@ pub fn run(system: &str, region_box: Option<&str>, input: Option<&str>, format: 
                 s.push_str(&format!("  eigenvalues: {}\n", eig.join(", ")));
             }
             if format == Format::Markdown {
-                format!("# Equilibria of {}\n\n```text\n{s}```\n", sys.name)
+                format!("# Equilibria of {}\n\n```text\n{s}```\n", sys.name())
             } else {
                 s
             }

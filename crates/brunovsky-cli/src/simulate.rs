@@ -45,7 +45,7 @@ pub fn choose_output(sys: &ControlAffine, given: Option<&str>) -> Result<Expr> {
     if let Some(text) = given {
         return parse_expr_for(sys, "--output", text);
     }
-    if let Some(h) = sys.outputs.first() {
+    if let Some(h) = sys.outputs().first() {
         return Ok(h.clone());
     }
     let search = brunovsky_lie::search_linearizing_outputs(sys, 1)?;
@@ -60,13 +60,14 @@ pub fn choose_output(sys: &ControlAffine, given: Option<&str>) -> Result<Expr> {
         if lin.verdict == brunovsky_lie::Verdict::NotLinearizable {
             format!(
                 "`{}` is not input-state linearizable ({}), so no output with relative degree n exists and the feedback-linearized loop cannot be built; `brunovsky analyze` shows the conditions",
-                sys.name,
+                sys.name(),
                 lin.reasons.join("; ")
             )
         } else {
             format!(
                 "`{}` is input-state linearizable, but none of the {} candidate outputs tried (the states and their simple combinations) has relative degree n; give one with --output \"h(x)\"",
-                sys.name, search.tried
+                sys.name(),
+                search.tried
             )
         },
     ))
@@ -249,14 +250,14 @@ fn run_n<const N: usize>(o: &SimulateOpts<'_>, sys: &ControlAffine, h: &Expr) ->
                         cause,
                     }),
                 ),
-                None => return Err(CliError::Analysis(format!("`{}`: {cause}", sys.name))),
+                None => return Err(CliError::Analysis(format!("`{}`: {cause}", sys.name()))),
             }
         }
     };
     if let Some(st) = &stop {
         eprintln!("brunovsky: warning: stopped early: {}", st.cause);
     }
-    let names: Vec<&str> = sys.states.iter().map(|s| s.name()).collect();
+    let names: Vec<&str> = sys.states().iter().map(|s| s.name()).collect();
     Ok(match o.format {
         Format::Csv => {
             let mut s = String::from("t");
@@ -302,7 +303,7 @@ fn run_n<const N: usize>(o: &SimulateOpts<'_>, sys: &ControlAffine, h: &Expr) ->
                 )
             });
             let v = json!({
-                "system": sys.name,
+                "system": sys.name(),
                 "output": h.to_text(),
                 "poles": poles_json(&poles),
                 "k": ctrl.gains().iter().copied().collect::<Vec<_>>(),
@@ -333,7 +334,7 @@ fn run_n<const N: usize>(o: &SimulateOpts<'_>, sys: &ControlAffine, h: &Expr) ->
                 });
                 format!(
                     "{}: output {}, poles [{}], k = {:?}\n{stopped}final x = {:?}\nmax |T(x(t)) - z(t)| = {:.3e} at t = {}\npeak |u| = {:.4}; steps {}, rejected {}, f-evals {}\nintegrator: {}\n",
-                    sys.name,
+                    sys.name(),
                     h,
                     poles.iter().map(pole_text).collect::<Vec<_>>().join(", "),
                     ctrl.gains().iter().copied().collect::<Vec<_>>(),
@@ -373,7 +374,7 @@ pub fn run(o: &SimulateOpts<'_>) -> Result<String> {
     if sys.m() != 1 {
         return Err(CliError::Analysis(format!(
             "`{}` has {} inputs; `simulate` runs the single-input feedback-linearized loop",
-            sys.name,
+            sys.name(),
             sys.m()
         )));
     }
@@ -409,7 +410,7 @@ pub fn run(o: &SimulateOpts<'_>) -> Result<String> {
         };
         return Err(CliError::Analysis(format!(
             "`{}`: output {h} has relative degree r = {} < n = {}: it input-output linearizes (partial T = ({xi}), zero dynamics {zd_text}) but `simulate` runs full-state feedback linearization, which needs r = n; `brunovsky analyze {} --output \"{h}\"` gives the zero dynamics and their verdict",
-            sys.name,
+            sys.name(),
             rd.r,
             sys.n(),
             o.system
@@ -426,7 +427,7 @@ pub fn run(o: &SimulateOpts<'_>) -> Result<String> {
         8 => run_n::<8>(o, &sys, &h),
         n => Err(CliError::Analysis(format!(
             "`{}` has {n} states; `simulate` handles 1 to 8",
-            sys.name
+            sys.name()
         ))),
     }
 }

@@ -492,7 +492,7 @@ pub fn run_poles(o: &PoleSweepOpts<'_>) -> Result<String> {
     if sys.m() != 1 {
         return Err(CliError::Analysis(format!(
             "`{}` has {} inputs; the pole sweep needs one",
-            sys.name,
+            sys.name(),
             sys.m()
         )));
     }
@@ -508,7 +508,7 @@ pub fn run_poles(o: &PoleSweepOpts<'_>) -> Result<String> {
         n => {
             return Err(CliError::Analysis(format!(
                 "`{}` has {n} states; the pole sweep handles 1 to 6",
-                sys.name
+                sys.name()
             )));
         }
     };

@@ -36,14 +36,14 @@ pub fn load_file(path: &str) -> Result<brunovsky_plants::SystemFile> {
 pub fn parse_expr_for(sys: &ControlAffine, arg: &str, text: &str) -> Result<Expr> {
     let e = brunovsky_sym::parse(text).map_err(|err| CliError::arg(arg, format!("`{text}`: {err}")))?;
     for s in e.free_symbols() {
-        if !sys.states.contains(&s) && !sys.params.contains_key(&s) {
-            let names: Vec<&str> = sys.states.iter().map(|s| s.name()).collect();
+        if !sys.states().contains(&s) && !sys.params().contains_key(&s) {
+            let names: Vec<&str> = sys.states().iter().map(|s| s.name()).collect();
             return Err(CliError::arg(
                 arg,
                 format!(
                     "`{s}` is neither a state ({}) nor a parameter of `{}`",
                     names.join(", "),
-                    sys.name
+                    sys.name()
                 ),
             ));
         }
@@ -72,10 +72,10 @@ pub fn expr_json(e: &Expr) -> Value {
 
 /// Fails unless every parameter of `sys` has a number (`needed_for` says why).
 pub fn require_numbers(sys: &ControlAffine, needed_for: &str) -> Result<()> {
-    if let Some((p, _)) = sys.params.iter().find(|(_, v)| v.is_none()) {
+    if let Some((p, _)) = sys.params().iter().find(|(_, v)| v.is_none()) {
         return Err(CliError::Analysis(format!(
             "`{}`: parameter `{p}` is symbolic; {needed_for} needs a number for it in [params]",
-            sys.name
+            sys.name()
         )));
     }
     Ok(())

@@ -169,9 +169,9 @@ motor_inertia = 0.005
     );
     let text = ok(&["robot", &file, "--flexible-system", "--stiffness", "100,200"]);
     let sys = brunovsky_plants::parse_system(&text, "generated").unwrap();
-    let names: Vec<&str> = sys.states.iter().map(|s| s.name()).collect();
+    let names: Vec<&str> = sys.states().iter().map(|s| s.name()).collect();
     assert_eq!(names, ["ql1", "ql2", "wl1", "wl2", "qm1", "qm2", "wm1", "wm2"]);
-    assert_eq!(sys.inputs.len(), 2);
+    assert_eq!(sys.inputs().len(), 2);
     fails_naming(
         &["robot", &file, "--flexible-system", "--stiffness", "100"],
         &["--stiffness", "2", "got 1"],

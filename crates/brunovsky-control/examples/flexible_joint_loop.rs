@@ -17,7 +17,7 @@ use nalgebra::Vector4;
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let sys = FlexibleJoint::default().control_affine();
     let poles = [-1.0, -2.0, -3.0, -4.0];
-    let ctrl = FeedbackLinearizingController::<4>::with_poles(&sys, &sys.outputs[0], &poles)?;
+    let ctrl = FeedbackLinearizingController::<4>::with_poles(&sys, &sys.outputs()[0], &poles)?;
     let x0 = Vector4::new(PI / 6.0, PI / 3.0, 1.0, 2.0);
     let times = colon(0.0, 0.01, 10.0)?;
     println!("flexible joint (J1 = J2 = 1, F1 = F2 = 0.5, K = 10, N = 2, m = 1, g = 9.81, d = 0.5), y = x2");

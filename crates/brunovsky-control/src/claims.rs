@@ -269,12 +269,12 @@ fn parse_claim(
     })?;
     let e = e.subs(rename);
     for s in e.free_symbols() {
-        if !sys.states.contains(&s) && !sys.params.contains_key(&s) && !extra.contains(&s) {
+        if !sys.states().contains(&s) && !sys.params().contains_key(&s) && !extra.contains(&s) {
             return Err(ControlError::Claims {
                 path: path.into(),
                 message: format!(
                     "claim `{claim}`: symbol `{s}` is neither a state nor a parameter of `{}` (map it in [rename])",
-                    sys.name
+                    sys.name()
                 ),
             });
         }
@@ -470,7 +470,7 @@ pub fn check_claims(
     let claims_path = file.path.as_str();
     if sys.m() != 1 {
         return Err(ControlError::Claims {
-            path: sys.name.clone(),
+            path: sys.name().to_string(),
             message: format!(
                 "claims are checked on single-input systems; this one has {} inputs",
                 sys.m()
@@ -480,7 +480,7 @@ pub fn check_claims(
     let mut sys = sys.clone();
     let mut values: HashMap<Symbol, Expr> = HashMap::new();
     if params == ClaimParams::Numeric {
-        for (p, v) in &sys.params {
+        for (p, v) in sys.params() {
             if let Some(v) = v {
                 let e = brunovsky_sym::parse(&format!("{v}")).or_else(|_| Expr::float(*v))?;
                 values.insert(p.clone(), e);
@@ -488,7 +488,7 @@ pub fn check_claims(
         }
         sys = sys.bind_params();
     } else {
-        sys.params.values_mut().for_each(|v| *v = None);
+        sys = sys.unbind_params();
     }
     let claims: Vec<(String, Result<Claim, String>)> = file
         .claims
@@ -527,7 +527,7 @@ pub fn check_claims(
                 message: "claim `lambda`: value should be one expression string".into(),
             });
         }
-        None => sys.outputs.first().cloned(),
+        None => sys.outputs().first().cloned(),
     };
     let d = Derivation::run(&sys, lambda.as_ref(), region)?;
     let ctx = Ctx {
@@ -585,13 +585,13 @@ fn check_one(ctx: &Ctx<'_>, c: &Claim, claims_path: &str) -> Result<ClaimResult,
                 "f".into(),
                 &eq,
                 note,
-                labelled("f", ctx.vector(w, &c.value, n, &[])?, &sys.f),
+                labelled("f", ctx.vector(w, &c.value, n, &[])?, sys.f()),
             ),
             "g" => compare(
                 "g".into(),
                 &eq,
                 note,
-                labelled("g", ctx.vector(w, &c.value, n, &[])?, &sys.g[0]),
+                labelled("g", ctx.vector(w, &c.value, n, &[])?, &sys.g()[0]),
             ),
             _ if w.starts_with("ad") && w[2..].parse::<usize>().is_ok() => {
                 let field = ctx.field(w, w)?;
@@ -636,7 +636,7 @@ fn check_one(ctx: &Ctx<'_>, c: &Claim, claims_path: &str) -> Result<ClaimResult,
                     return Err(ctx.shape_err(w, "given with `fields = [\"a\", \"b\"]`"));
                 }
                 let (a, b) = (ctx.field(w, &f[0])?, ctx.field(w, &f[1])?);
-                let br = lie_bracket(&a, &b, &sys.states);
+                let br = lie_bracket(&a, &b, sys.states());
                 let name = format!("[{}, {}]", f[0], f[1]);
                 compare(
                     name.clone(),
@@ -665,7 +665,7 @@ fn check_one(ctx: &Ctx<'_>, c: &Claim, claims_path: &str) -> Result<ClaimResult,
             "lie_adk_lambda" => {
                 let k = c.k.ok_or_else(|| ctx.shape_err(w, "given with `k`"))?;
                 let field = ctx.field(w, &if k == 0 { "g".into() } else { format!("ad{k}") })?;
-                let derived = lie_derivative(&ctx.lambda(w)?, &field, &sys.states);
+                let derived = lie_derivative(&ctx.lambda(w)?, &field, sys.states());
                 compare(
                     format!("L_(ad_f^{k} g) lambda"),
                     &eq,
@@ -675,8 +675,8 @@ fn check_one(ctx: &Ctx<'_>, c: &Claim, claims_path: &str) -> Result<ClaimResult,
             }
             "LgLf" => {
                 let k = c.k.ok_or_else(|| ctx.shape_err(w, "given with `k`"))?;
-                let mut chain = LieChain::new(ctx.lambda(w)?, sys.f.clone(), sys.states.clone());
-                let derived = chain.lg_lf(&sys.g[0], k);
+                let mut chain = LieChain::new(ctx.lambda(w)?, sys.f().to_vec(), sys.states().to_vec());
+                let derived = chain.lg_lf(&sys.g()[0], k);
                 compare(
                     format!("L_g L_f^{k} h"),
                     &eq,
@@ -686,9 +686,9 @@ fn check_one(ctx: &Ctx<'_>, c: &Claim, claims_path: &str) -> Result<ClaimResult,
             }
             "gradient_Lfk" => {
                 let k = c.k.ok_or_else(|| ctx.shape_err(w, "given with `k`"))?;
-                let mut chain = LieChain::new(ctx.lambda(w)?, sys.f.clone(), sys.states.clone());
+                let mut chain = LieChain::new(ctx.lambda(w)?, sys.f().to_vec(), sys.states().to_vec());
                 let lfk = chain.lf(k).clone();
-                let grad = brunovsky_sym::gradient(&lfk, &sys.states);
+                let grad = brunovsky_sym::gradient(&lfk, sys.states());
                 let name = format!("d(L_f^{k} h)/dx");
                 compare(
                     name.clone(),
@@ -780,8 +780,12 @@ fn check_one(ctx: &Ctx<'_>, c: &Claim, claims_path: &str) -> Result<ClaimResult,
                         // the author's z1..zn; the claim holds when T(Tinv(z)) = z identically
                         let zs: Vec<Symbol> = (1..=n).map(|i| Symbol::new(&format!("z{i}"))).collect();
                         let claimed = ctx.vector(w, &c.value, n, &zs)?;
-                        let at_claim: HashMap<Symbol, Expr> =
-                            sys.states.iter().cloned().zip(claimed.iter().cloned()).collect();
+                        let at_claim: HashMap<Symbol, Expr> = sys
+                            .states()
+                            .iter()
+                            .cloned()
+                            .zip(claimed.iter().cloned())
+                            .collect();
                         let pairs =
                             t.t.iter()
                                 .zip(&zs)

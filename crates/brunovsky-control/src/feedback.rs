@@ -169,7 +169,7 @@ impl AffineDynamics {
 /// use brunovsky_control::FeedbackLinearizingController;
 /// use brunovsky_plants::FlexibleJoint;
 /// let sys = FlexibleJoint::default().control_affine();
-/// let ctrl = FeedbackLinearizingController::<4>::with_poles(&sys, &sys.outputs[0], &[-1.0, -2.0, -3.0, -4.0]).unwrap();
+/// let ctrl = FeedbackLinearizingController::<4>::with_poles(&sys, &sys.outputs()[0], &[-1.0, -2.0, -3.0, -4.0]).unwrap();
 /// assert_eq!(ctrl.gains().as_slice(), &[-24.0, -50.0, -35.0, -10.0]);
 /// let x = nalgebra::Vector4::new(0.1, 0.2, 0.3, 0.4);
 /// assert!(ctrl.control(&x).is_finite());
@@ -411,13 +411,13 @@ pub fn closed_loop_system(sys: &ControlAffine, h: &Expr, k: &[f64]) -> Result<Co
     let lin = FeedbackLinearization::new(sys, h)?;
     let f = closed_loop_field(&lin, k)?;
     Ok(ControlAffine::new(
-        format!("{} under feedback linearization", sys.name),
-        sys.states.clone(),
+        format!("{} under feedback linearization", sys.name()),
+        sys.states().to_vec(),
         vec![],
         f,
         vec![],
-        sys.outputs.clone(),
-        sys.params.clone(),
+        sys.outputs().to_vec(),
+        sys.params().clone(),
     )?)
 }
 
@@ -439,7 +439,7 @@ fn closed_loop_field(lin: &FeedbackLinearization, k: &[f64]) -> Result<Vec<Expr>
 /// use brunovsky_ode::Rhs;
 /// use brunovsky_plants::FlexibleJoint;
 /// let sys = FlexibleJoint::default().control_affine();
-/// let mut lp = FusedLinearizedLoop::<4>::with_poles(&sys, &sys.outputs[0], &[-1.0, -2.0, -3.0, -4.0]).unwrap();
+/// let mut lp = FusedLinearizedLoop::<4>::with_poles(&sys, &sys.outputs()[0], &[-1.0, -2.0, -3.0, -4.0]).unwrap();
 /// let dx = lp.eval(0.0, &nalgebra::Vector4::new(0.1, 0.2, 0.3, 0.4));
 /// assert_eq!(dx[0], 0.3); // x1' = x3
 /// ```
@@ -522,7 +522,7 @@ pub(crate) fn single_input_plant<const N: usize>(
 ) -> Result<AffineDynamics, ControlError> {
     if sys.n() != N || sys.m() != 1 {
         return Err(ControlError::Shape {
-            what: format!("system `{}`", sys.name),
+            what: format!("system `{}`", sys.name()),
             expected: format!("{N} states and 1 input"),
             got: format!("{} states and {} inputs", sys.n(), sys.m()),
         });
@@ -550,7 +550,7 @@ pub(crate) fn single_input_plant<const N: usize>(
 /// use brunovsky_ode::Rhs;
 /// use brunovsky_plants::FlexibleJoint;
 /// let sys = FlexibleJoint::default().control_affine();
-/// let ctrl = FeedbackLinearizingController::<4>::with_poles(&sys, &sys.outputs[0], &[-1.0, -2.0, -3.0, -4.0]).unwrap();
+/// let ctrl = FeedbackLinearizingController::<4>::with_poles(&sys, &sys.outputs()[0], &[-1.0, -2.0, -3.0, -4.0]).unwrap();
 /// let mut lp = LinearizedLoop::new(&sys, &ctrl, None).unwrap();
 /// let x = nalgebra::Vector4::new(0.1, 0.2, 0.3, 0.4);
 /// let dx = lp.eval(0.0, &x);
@@ -578,7 +578,7 @@ fn fused_loop_program<const N: usize>(
 ) -> Result<FastProgram, ControlError> {
     if sys.n() != N || sys.m() != 1 {
         return Err(ControlError::Shape {
-            what: format!("system `{}`", sys.name),
+            what: format!("system `{}`", sys.name()),
             expected: format!("{N} states and 1 input"),
             got: format!("{} states and {} inputs", sys.n(), sys.m()),
         });
@@ -593,9 +593,9 @@ fn fused_loop_program<const N: usize>(
         })?;
         plant_values.insert(p.clone(), e);
     }
-    let mut key: Vec<Expr> = sys.f.iter().map(|e| e.subs(&plant_values)).collect();
-    key.extend(sys.g[0].iter().map(|e| e.subs(&plant_values)));
-    key.extend(sys.states.iter().map(Expr::symbol));
+    let mut key: Vec<Expr> = sys.f().iter().map(|e| e.subs(&plant_values)).collect();
+    key.extend(sys.g()[0].iter().map(|e| e.subs(&plant_values)));
+    key.extend(sys.states().iter().map(Expr::symbol));
     let mut cache = ctrl.loop_cache.lock().unwrap_or_else(|p| p.into_inner());
     if let Some((k, prog)) = cache.as_ref()
         && *k == key
@@ -607,7 +607,7 @@ fn fused_loop_program<const N: usize>(
     let rename: HashMap<Symbol, Expr> = law
         .states
         .iter()
-        .zip(&sys.states)
+        .zip(sys.states())
         .filter(|(a, b)| a != b)
         .map(|(a, b)| (a.clone(), Expr::symbol(b)))
         .collect();
@@ -627,7 +627,7 @@ fn fused_loop_program<const N: usize>(
     let field: Vec<Expr> = (0..N)
         .map(|i| &key[i] + &(&key[N + i] * Expr::symbol(&u_sym)))
         .collect();
-    let mut inputs = sys.states.clone();
+    let mut inputs = sys.states().to_vec();
     inputs.push(reference_symbol());
     let prog = FastProgram::new(compile_with_lets(&[(u_sym, u)], &field, &inputs)?);
     *cache = Some((key, prog.clone()));

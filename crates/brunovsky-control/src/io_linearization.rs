@@ -91,7 +91,7 @@ impl<const N: usize, const R: usize> IoLinearizingController<N, R> {
     ) -> Result<Self, ControlError> {
         if sys.n() != N {
             return Err(ControlError::Shape {
-                what: format!("system `{}`", sys.name),
+                what: format!("system `{}`", sys.name()),
                 expected: format!("{N} states"),
                 got: format!("{} states", sys.n()),
             });
@@ -117,12 +117,12 @@ impl<const N: usize, const R: usize> IoLinearizingController<N, R> {
         let mut outs: Vec<Expr> = rd.lf[..R].to_vec();
         outs.push(a.clone());
         outs.push(b.clone());
-        let mut inputs = sys.states.clone();
+        let mut inputs = sys.states().to_vec();
         inputs.extend(pnames);
         let prog = compile(&outs, &inputs)?;
         let zero_dynamics = if R < N {
             let values: BTreeMap<Symbol, f64> = sys
-                .params
+                .params()
                 .iter()
                 .filter_map(|(p, v)| v.map(|v| (p.clone(), v)))
                 .collect();
@@ -136,7 +136,7 @@ impl<const N: usize, const R: usize> IoLinearizingController<N, R> {
             k,
             relative_degree: rd,
             zero_dynamics,
-            sys_params: sys.params.clone(),
+            sys_params: sys.params().clone(),
             a,
             b,
         })

@@ -395,12 +395,12 @@ impl TieredProgram {
     }
 }
 
-/// Bound parameter values of `sys` in the order of `sys.params`, or the typed error.
+/// Bound parameter values of `sys` in the order of `sys.params()`, or the typed error.
 pub(crate) fn bound_params(sys: &ControlAffine, what: &str) -> Result<(Vec<Symbol>, Vec<f64>), ControlError> {
     let mut names = vec![];
     let mut values = vec![];
     let mut missing = vec![];
-    for (p, v) in &sys.params {
+    for (p, v) in sys.params() {
         match v {
             Some(v) => {
                 names.push(p.clone());
@@ -425,18 +425,18 @@ pub(crate) fn bound_params(sys: &ControlAffine, what: &str) -> Result<(Vec<Symbo
 fn field_program_parts(sys: &ControlAffine, params: Vec<Symbol>) -> (Vec<Expr>, Vec<Expr>, Vec<Symbol>) {
     let field: Vec<Expr> = (0..sys.n())
         .map(|i| {
-            let mut e = sys.f[i].clone();
-            for (j, gj) in sys.g.iter().enumerate() {
-                e = e + &gj[i] * Expr::symbol(&sys.inputs[j]);
+            let mut e = sys.f()[i].clone();
+            for (j, gj) in sys.g().iter().enumerate() {
+                e = e + &gj[i] * Expr::symbol(&sys.inputs()[j]);
             }
             e
         })
         .collect();
-    let jac = jacobian(&field, &sys.states);
+    let jac = jacobian(&field, sys.states());
     let mut all = field.clone();
     all.extend(jac.into_iter().flatten());
-    let mut inputs: Vec<Symbol> = sys.states.clone();
-    inputs.extend(sys.inputs.iter().cloned());
+    let mut inputs: Vec<Symbol> = sys.states().to_vec();
+    inputs.extend(sys.inputs().iter().cloned());
     inputs.extend(params);
     (field, all, inputs)
 }
@@ -491,7 +491,7 @@ fn check_box_and_input(sys: &ControlAffine, search_box: &SearchBox, u: &[f64]) -
     if search_box.dim() != n {
         return Err(ControlError::Shape {
             what: "search box".into(),
-            expected: format!("{n} intervals (one per state of `{}`)", sys.name),
+            expected: format!("{n} intervals (one per state of `{}`)", sys.name()),
             got: format!("{}", search_box.dim()),
         });
     }
@@ -502,7 +502,7 @@ fn check_input(sys: &ControlAffine, u: &[f64]) -> Result<(), ControlError> {
     if u.len() != sys.m() {
         return Err(ControlError::Shape {
             what: "constant input u".into(),
-            expected: format!("{} entries (one per input of `{}`)", sys.m(), sys.name),
+            expected: format!("{} entries (one per input of `{}`)", sys.m(), sys.name()),
             got: format!("{}", u.len()),
         });
     }
@@ -574,7 +574,7 @@ pub fn linearize_at(
     if x_e.len() != sys.n() {
         return Err(ControlError::Shape {
             what: "equilibrium x_e".into(),
-            expected: format!("{} entries (one per state of `{}`)", sys.n(), sys.name),
+            expected: format!("{} entries (one per state of `{}`)", sys.n(), sys.name()),
             got: format!("{}", x_e.len()),
         });
     }
@@ -692,7 +692,7 @@ pub fn find_equilibria(
         return Err(ControlError::FieldNotEvaluable {
             what: format!(
                 "F of `{}` at every one of the {} starts in the box",
-                sys.name,
+                sys.name(),
                 starts.len()
             ),
             value,

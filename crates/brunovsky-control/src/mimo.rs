@@ -75,7 +75,7 @@ impl MimoFeedbackLinearizing {
                 });
             }
         }
-        if sys.states != lin.states || sys.m() != m {
+        if sys.states() != lin.states || sys.m() != m {
             return Err(ControlError::Shape {
                 what: "system of the MIMO controller".into(),
                 expected: format!(
@@ -89,7 +89,7 @@ impl MimoFeedbackLinearizing {
         let mut exprs: Vec<Expr> = lin.t.clone();
         exprs.extend(lin.a.iter().flatten().cloned());
         exprs.extend(lin.b.iter().cloned());
-        let mut syms: Vec<Symbol> = sys.states.clone();
+        let mut syms: Vec<Symbol> = sys.states().to_vec();
         syms.extend(names);
         let prog = compile(&exprs, &syms)?;
         let mut inputs = vec![0.0; sys.n()];

@@ -192,12 +192,12 @@ fn library<const N: usize>(
     let xv = SVector::<f64, N>::from_column_slice(x);
     let mut v = vec![ctrl.control(&xv)];
     v.extend(ctrl.transform(&xv).iter());
-    let mut at: HashMap<_, f64> = sys.states.iter().cloned().zip(x.iter().copied()).collect();
-    for (p, val) in &sys.params {
+    let mut at: HashMap<_, f64> = sys.states().iter().cloned().zip(x.iter().copied()).collect();
+    for (p, val) in sys.params() {
         at.insert(p.clone(), val.unwrap());
     }
-    v.extend(sys.f.iter().map(|e| e.eval(&at).unwrap()));
-    v.extend(sys.g[0].iter().map(|e| e.eval(&at).unwrap()));
+    v.extend(sys.f().iter().map(|e| e.eval(&at).unwrap()));
+    v.extend(sys.g()[0].iter().map(|e| e.eval(&at).unwrap()));
     v
 }
 
@@ -282,7 +282,7 @@ fn flexible_joint_controller_compiles_and_agrees() {
         Complex64::new(-3.0, 0.0),
         Complex64::new(-4.0, 0.0),
     ];
-    check::<4>(&sys, &sys.outputs[0], &poles, &[(-3.0, 3.0); 4], "fj");
+    check::<4>(&sys, &sys.outputs()[0], &poles, &[(-3.0, 3.0); 4], "fj");
 }
 
 #[test]
@@ -291,7 +291,7 @@ fn system_file_controllers_compile_and_agree() {
     let sys = load_system(systems_dir().join("khalil_13_1.toml")).unwrap();
     check::<2>(
         &sys,
-        &sys.outputs[0],
+        &sys.outputs()[0],
         &real(&[-1.0, -2.0]),
         &[(-2.0, 2.0), (-1.2, 1.2)],
         "khalil",
@@ -299,7 +299,7 @@ fn system_file_controllers_compile_and_agree() {
     let sys = load_system(systems_dir().join("pendulum.toml")).unwrap();
     check::<2>(
         &sys,
-        &sys.outputs[0],
+        &sys.outputs()[0],
         &real(&[-2.0, -3.0]),
         &[(-4.0, 4.0), (-2.0, 2.0)],
         "pendulum",
@@ -311,7 +311,7 @@ fn family_controllers_compile_and_agree() {
     let sys = load_family(Family::PolyChain, 5).unwrap();
     check::<5>(
         &sys,
-        &sys.outputs[0],
+        &sys.outputs()[0],
         &real(&[-1.0, -2.0, -3.0, -4.0, -5.0]),
         &[(-1.0, 1.0); 5],
         "poly5",
@@ -319,7 +319,7 @@ fn family_controllers_compile_and_agree() {
     let sys = load_family(Family::TrigChain, 6).unwrap();
     check::<6>(
         &sys,
-        &sys.outputs[0],
+        &sys.outputs()[0],
         &real(&[-1.0, -1.5, -2.0, -2.5, -3.0, -3.5]),
         &[(-1.0, 1.0); 6],
         "trig6",
@@ -331,7 +331,7 @@ fn refusals_name_the_problem() {
     let sys = load_system(systems_dir().join("two_link_arm.toml")).unwrap();
     let e = generate(
         &sys,
-        &Expr::symbol(&sys.states[0]),
+        &Expr::symbol(&sys.states()[0]),
         &Placement::Gains(vec![]),
         &CodegenOptions::default(),
     )
@@ -339,7 +339,7 @@ fn refusals_name_the_problem() {
     .to_string();
     assert!(e.contains("single-input") && e.contains("2 inputs"), "{e}");
     let sys = FlexibleJoint::default().control_affine();
-    let h = &sys.outputs[0];
+    let h = &sys.outputs()[0];
     let bad_prefix = CodegenOptions {
         lang: Lang::C,
         prefix: Some("9lives".into()),
@@ -378,7 +378,7 @@ fn the_summary_names_parameters_gains_and_the_singular_set() {
     let sys = load_system(systems_dir().join("khalil_13_1.toml")).unwrap();
     let c = generate(
         &sys,
-        &sys.outputs[0],
+        &sys.outputs()[0],
         &Placement::Poles(vec![Complex64::new(-1.0, 1.0), Complex64::new(-1.0, -1.0)]),
         &CodegenOptions::default(),
     )

@@ -28,14 +28,17 @@ fn relative_degree_below_n_is_refused() {
 #[test]
 fn wrong_dimension_and_pole_count() {
     let sys = FlexibleJoint::default().control_affine();
-    let err = FeedbackLinearizingController::<3>::with_poles(&sys, &sys.outputs[0], &[-1.0, -2.0, -3.0])
+    let err = FeedbackLinearizingController::<3>::with_poles(&sys, &sys.outputs()[0], &[-1.0, -2.0, -3.0])
         .unwrap_err();
     assert!(matches!(err, ControlError::Shape { .. }), "{err}");
-    let err = FeedbackLinearizingController::<4>::with_poles(&sys, &sys.outputs[0], &[-1.0]).unwrap_err();
+    let err = FeedbackLinearizingController::<4>::with_poles(&sys, &sys.outputs()[0], &[-1.0]).unwrap_err();
     assert!(matches!(err, ControlError::PoleCount { n: 4, got: 1 }), "{err}");
-    let err =
-        FeedbackLinearizingController::<4>::with_poles(&sys, &sys.outputs[0], &[-1.0, -2.0, f64::NAN, -4.0])
-            .unwrap_err();
+    let err = FeedbackLinearizingController::<4>::with_poles(
+        &sys,
+        &sys.outputs()[0],
+        &[-1.0, -2.0, f64::NAN, -4.0],
+    )
+    .unwrap_err();
     assert!(matches!(err, ControlError::NonFinitePole { .. }), "{err}");
 }
 
@@ -53,7 +56,8 @@ fn a_vanishing_decoupling_coefficient_stops_the_simulation_with_a_typed_error() 
         BTreeMap::new(),
     )
     .unwrap();
-    let ctrl = FeedbackLinearizingController::<2>::with_poles(&sys, &sys.outputs[0], &[-1.0, -2.0]).unwrap();
+    let ctrl =
+        FeedbackLinearizingController::<2>::with_poles(&sys, &sys.outputs()[0], &[-1.0, -2.0]).unwrap();
     let mut lp = LinearizedLoop::new(&sys, &ctrl, None).unwrap();
     let err = Dop853::default()
         .solve(&mut lp, 0.0, &Vector2::new(0.0, 1.0), 1.0)

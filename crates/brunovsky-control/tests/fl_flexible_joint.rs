@@ -21,7 +21,7 @@ fn x0() -> Vector4<f64> {
 #[test]
 fn gains_follow_the_project_convention() {
     let sys = FlexibleJoint::default().control_affine();
-    let ctrl = FeedbackLinearizingController::<4>::with_poles(&sys, &sys.outputs[0], &POLES).unwrap();
+    let ctrl = FeedbackLinearizingController::<4>::with_poles(&sys, &sys.outputs()[0], &POLES).unwrap();
     assert_eq!(ctrl.gains().as_slice(), &[-24.0, -50.0, -35.0, -10.0]);
     let a = ctrl.closed_loop_matrix();
     let mut eig: Vec<f64> = a.complex_eigenvalues().iter().map(|l| l.re).collect();
@@ -34,7 +34,7 @@ fn gains_follow_the_project_convention() {
 #[test]
 fn nonlinear_loop_matches_the_linear_model_to_1e_6() {
     let sys = FlexibleJoint::default().control_affine();
-    let ctrl = FeedbackLinearizingController::<4>::with_poles(&sys, &sys.outputs[0], &POLES).unwrap();
+    let ctrl = FeedbackLinearizingController::<4>::with_poles(&sys, &sys.outputs()[0], &POLES).unwrap();
     let times = colon(0.0, 0.01, 10.0).unwrap();
     let cmp = compare_with_linear_model(&sys, &ctrl, None, &x0(), &times, &Dop853::new(TOL, TOL)).unwrap();
     assert_eq!(cmp.t.len(), 1001);
@@ -59,7 +59,7 @@ fn nonlinear_loop_matches_the_linear_model_to_1e_6() {
     // and it can fail: a wrong gain in the model would show (compare against k's own model with poles -1..-4
     // while the loop runs with a slightly different gain)
     let other =
-        FeedbackLinearizingController::<4>::with_poles(&sys, &sys.outputs[0], &[-1.0, -2.0, -3.0, -4.1])
+        FeedbackLinearizingController::<4>::with_poles(&sys, &sys.outputs()[0], &[-1.0, -2.0, -3.0, -4.1])
             .unwrap();
     let mut lp = LinearizedLoop::new(&sys, &other, None).unwrap();
     let sol = Dop853::new(TOL, TOL).solve_at(&mut lp, &times, &x0()).unwrap();
@@ -79,7 +79,7 @@ fn closed_loop_converges_to_the_origin_of_z() {
     let arm = FlexibleJoint::default();
     let p = arm.params().clone();
     let sys = arm.control_affine();
-    let ctrl = FeedbackLinearizingController::<4>::with_poles(&sys, &sys.outputs[0], &POLES).unwrap();
+    let ctrl = FeedbackLinearizingController::<4>::with_poles(&sys, &sys.outputs()[0], &POLES).unwrap();
     let mut lp = LinearizedLoop::new(&sys, &ctrl, None).unwrap();
     let sol = Dop853::new(1e-10, 1e-10)
         .solve(&mut lp, 0.0, &x0(), 20.0)
@@ -108,7 +108,7 @@ fn closed_loop_converges_to_the_origin_of_z() {
 #[test]
 fn tracking_error_obeys_the_linear_error_model() {
     let sys = FlexibleJoint::default().control_affine();
-    let ctrl = FeedbackLinearizingController::<4>::with_poles(&sys, &sys.outputs[0], &POLES).unwrap();
+    let ctrl = FeedbackLinearizingController::<4>::with_poles(&sys, &sys.outputs()[0], &POLES).unwrap();
     let yd = SineOutput {
         offset: 0.2,
         amplitude: 0.5,

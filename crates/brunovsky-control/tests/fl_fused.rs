@@ -74,16 +74,16 @@ fn rel(a: &Vector4<f64>, b: &Vector4<f64>) -> f64 {
 fn fused_loop_matches_generic_loop_and_does_not_allocate() {
     let sys = FlexibleJoint::default().control_affine();
     let poles = [-1.0, -2.0, -3.0, -4.0];
-    let ctrl = FeedbackLinearizingController::<4>::with_poles(&sys, &sys.outputs[0], &poles).unwrap();
+    let ctrl = FeedbackLinearizingController::<4>::with_poles(&sys, &sys.outputs()[0], &poles).unwrap();
     let mut plant = AffineDynamics::new(&sys).unwrap();
     let mut generic = LinearizedLoop::new(&sys, &ctrl, None).unwrap();
     assert_eq!(generic.backend(), Backend::Native);
-    let mut fused = FusedLinearizedLoop::<4>::with_poles(&sys, &sys.outputs[0], &poles).unwrap();
+    let mut fused = FusedLinearizedLoop::<4>::with_poles(&sys, &sys.outputs()[0], &poles).unwrap();
     assert_eq!(fused.backend(), Backend::Native);
-    let lin = FeedbackLinearization::new(&sys, &sys.outputs[0]).unwrap();
+    let lin = FeedbackLinearization::new(&sys, &sys.outputs()[0]).unwrap();
     let same = FusedLinearizedLoop::<4>::new(&lin, ctrl.gains()).unwrap();
     // bad input: typed errors, no panic
-    assert!(FusedLinearizedLoop::<4>::with_poles(&sys, &sys.outputs[0], &[-1.0, -2.0]).is_err());
+    assert!(FusedLinearizedLoop::<4>::with_poles(&sys, &sys.outputs()[0], &[-1.0, -2.0]).is_err());
     assert!(FusedLinearizedLoop::<3>::new(&lin, &nalgebra::Vector3::new(-1.0, -3.0, -3.0)).is_err());
     assert!(FusedLinearizedLoop::<4>::new(&lin, &Vector4::new(-24.0, f64::NAN, -35.0, -10.0)).is_err());
     assert_eq!(same.program().n_ops(), fused.program().n_ops());

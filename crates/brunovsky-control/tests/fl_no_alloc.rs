@@ -42,7 +42,7 @@ static GLOBAL: Counting = Counting;
 fn controller_and_loop_do_not_allocate_per_call() {
     let sys = FlexibleJoint::default().control_affine();
     let ctrl =
-        FeedbackLinearizingController::<4>::with_poles(&sys, &sys.outputs[0], &[-1.0, -2.0, -3.0, -4.0])
+        FeedbackLinearizingController::<4>::with_poles(&sys, &sys.outputs()[0], &[-1.0, -2.0, -3.0, -4.0])
             .unwrap();
     let yd = SineOutput {
         offset: 0.0,

@@ -15,9 +15,12 @@ fn fixture() -> &'static (ControlAffine, FeedbackLinearizingController<4>) {
     static FIXTURE: OnceLock<(ControlAffine, FeedbackLinearizingController<4>)> = OnceLock::new();
     FIXTURE.get_or_init(|| {
         let sys = FlexibleJoint::default().control_affine();
-        let ctrl =
-            FeedbackLinearizingController::<4>::with_poles(&sys, &sys.outputs[0], &[-1.0, -2.0, -3.0, -4.0])
-                .unwrap();
+        let ctrl = FeedbackLinearizingController::<4>::with_poles(
+            &sys,
+            &sys.outputs()[0],
+            &[-1.0, -2.0, -3.0, -4.0],
+        )
+        .unwrap();
         (sys, ctrl)
     })
 }
@@ -51,7 +54,7 @@ fn the_slides_cancelling_feedback_is_the_n_equals_1_linearizing_controller() {
     for a in [1.0, -2.5, 0.3] {
         let plant = Quadratic::new(a).unwrap();
         let sys = plant.control_affine();
-        let ctrl = FeedbackLinearizingController::<1>::with_poles(&sys, &sys.outputs[0], &[-1.0]).unwrap();
+        let ctrl = FeedbackLinearizingController::<1>::with_poles(&sys, &sys.outputs()[0], &[-1.0]).unwrap();
         for x in [-2.0, -0.1, 0.0, 0.7, 3.0] {
             let u = ctrl.control(&Vector1::new(x));
             assert!(

@@ -12,7 +12,7 @@ fn closed_loop_equilibrium_has_the_placed_poles() {
     let arm = FlexibleJoint::default();
     let p = arm.params().clone();
     let sys = arm.control_affine();
-    let cl = closed_loop_system(&sys, &sys.outputs[0], &[-24.0, -50.0, -35.0, -10.0]).unwrap();
+    let cl = closed_loop_system(&sys, &sys.outputs()[0], &[-24.0, -50.0, -35.0, -10.0]).unwrap();
     assert_eq!(cl.m(), 0);
     let bx = SearchBox::new(vec![(-2.0, 2.0), (-1.0, 1.0), (-1.0, 1.0), (-1.0, 1.0)]).unwrap();
     let opts = EquilibriumSearch {

@@ -49,7 +49,7 @@ fn flexible_two_link_is_input_state_linearizable_with_indices_4_4() {
         brunovsky_lie::Method::Sampled { .. }
     ));
     // the search finds the link angles first (the file's outputs)
-    let search = search_mimo_outputs(&sys, &rep.indices, &sys.outputs, 200).unwrap();
+    let search = search_mimo_outputs(&sys, &rep.indices, sys.outputs(), 200).unwrap();
     assert_eq!(
         search.found,
         Some(vec![Expr::sym("q1"), Expr::sym("q2")]),
@@ -80,7 +80,7 @@ fn the_search_also_finds_outputs_without_a_hint() {
 #[test]
 fn decoupling_matrix_is_spongs_m_inverse_k_j_inverse() {
     let sys = flexible();
-    let lin = MimoLinearization::new(&sys, &sys.outputs).unwrap();
+    let lin = MimoLinearization::new(&sys, sys.outputs()).unwrap();
     assert_eq!(lin.r, vec![4, 4]);
     assert!(lin.is_full_state());
     let p = |s: &str| parse(s).unwrap();
@@ -109,7 +109,7 @@ fn normal_form_holds_as_an_identity() {
     // dT/dx (f + g A^-1 (v - b)) == A_c T + B_c v, entry by entry, parameters symbolic
     for file in ["flexible_two_link.toml", "two_link_arm.toml"] {
         let sys = system(file);
-        let lin = MimoLinearization::new(&sys, &sys.outputs).unwrap();
+        let lin = MimoLinearization::new(&sys, sys.outputs()).unwrap();
         let check = lin.verify_normal_form(&sys).unwrap();
         assert_eq!(check.residuals.len(), lin.t.len());
         assert!(
@@ -127,7 +127,7 @@ fn normal_form_holds_as_an_identity() {
 #[test]
 fn normal_form_check_fails_for_a_wrong_b() {
     let sys = flexible();
-    let mut lin = MimoLinearization::new(&sys, &sys.outputs).unwrap();
+    let mut lin = MimoLinearization::new(&sys, sys.outputs()).unwrap();
     lin.b[1] = lin.b[1].clone() + Expr::sym("q1");
     let check = lin.verify_normal_form(&sys).unwrap();
     assert!(!check.holds);
@@ -143,7 +143,7 @@ fn normal_form_check_fails_for_a_wrong_b() {
 #[test]
 fn finite_differences_agree_with_the_chains() {
     let sys = flexible();
-    let lin = MimoLinearization::new(&sys, &sys.outputs).unwrap();
+    let lin = MimoLinearization::new(&sys, sys.outputs()).unwrap();
     let mut ctrl =
         MimoFeedbackLinearizing::with_poles(&sys, &lin, &[vec![-1.0, -2.0, -3.0, -4.0], vec![-2.0; 4]])
             .unwrap();
@@ -201,7 +201,7 @@ fn finite_differences_agree_with_the_chains() {
 #[test]
 fn closed_loop_behaves_as_two_chains_of_four_integrators_to_1e8() {
     let sys = flexible();
-    let lin = MimoLinearization::new(&sys, &sys.outputs).unwrap();
+    let lin = MimoLinearization::new(&sys, sys.outputs()).unwrap();
     let poles = vec![vec![-1.0, -2.0, -3.0, -4.0], vec![-2.0, -3.0, -4.0, -5.0]];
     let ctrl = MimoFeedbackLinearizing::with_poles(&sys, &lin, &poles).unwrap();
     let a_cl = ctrl.closed_loop_matrix();
@@ -252,7 +252,7 @@ fn closed_loop_behaves_as_two_chains_of_four_integrators_to_1e8() {
 #[test]
 fn controller_errors_name_the_chain() {
     let sys = flexible();
-    let lin = MimoLinearization::new(&sys, &sys.outputs).unwrap();
+    let lin = MimoLinearization::new(&sys, sys.outputs()).unwrap();
     let e = MimoFeedbackLinearizing::with_poles(&sys, &lin, &[vec![-1.0; 4]]).unwrap_err();
     assert!(e.to_string().contains("one per chain"), "{e}");
     let e = MimoFeedbackLinearizing::with_poles(&sys, &lin, &[vec![-1.0; 4], vec![-1.0; 3]]).unwrap_err();
@@ -265,7 +265,7 @@ fn controller_errors_name_the_chain() {
 fn control_for_inverts_the_decoupling_matrix() {
     // A u = v - b at a point, checked against nalgebra's LU on the same numbers
     let sys = system("two_link_arm.toml");
-    let lin = MimoLinearization::new(&sys, &sys.outputs).unwrap();
+    let lin = MimoLinearization::new(&sys, sys.outputs()).unwrap();
     let mut ctrl =
         MimoFeedbackLinearizing::with_poles(&sys, &lin, &[vec![-1.0, -2.0], vec![-1.0, -2.0]]).unwrap();
     let x = [0.3, 0.7, -0.2, 0.5];
@@ -273,11 +273,11 @@ fn control_for_inverts_the_decoupling_matrix() {
     let mut u = [0.0; 2];
     ctrl.control_for(&x, &v, &mut u).unwrap();
     let values: std::collections::HashMap<Symbol, f64> = sys
-        .states
+        .states()
         .iter()
         .cloned()
         .zip(x)
-        .chain(sys.params.iter().map(|(p, v)| (p.clone(), v.unwrap())))
+        .chain(sys.params().iter().map(|(p, v)| (p.clone(), v.unwrap())))
         .collect();
     let ev = |e: &Expr| e.eval(&values).unwrap();
     let a = DMatrix::from_fn(2, 2, |i, j| ev(&lin.a[i][j]));

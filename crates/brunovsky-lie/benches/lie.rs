@@ -19,7 +19,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 /// The full derivation, step by step: brackets, M and det M, relative degree,
 /// T, alpha, beta, and alpha expanded and simplified.
 fn derive(sys: &brunovsky_lie::ControlAffine) -> (Expr, Expr) {
-    let ad = ad_chain(&sys.f, &sys.g[0], 3, &sys.states);
+    let ad = ad_chain(sys.f(), &sys.g()[0], 3, sys.states());
     let rows: Vec<Vec<Expr>> = (0..4)
         .map(|i| ad.iter().map(|c| c[i].clone()).collect())
         .collect();
@@ -114,7 +114,7 @@ fn bench_alpha(c: &mut Criterion) {
         })
         .collect();
     let alpha_num = fl.alpha.subs(&values);
-    let raw = brunovsky_sym::compile(&[alpha_num], &sys.states).unwrap();
+    let raw = brunovsky_sym::compile(&[alpha_num], sys.states()).unwrap();
     let mut ev = raw.evaluator();
     let mut group = c.benchmark_group("alpha_eval");
     group.bench_function("sym_evaluator_direct/256_states", |b| {

@@ -14,22 +14,26 @@ use crate::LieError;
 /// parameters the expressions may use: `Some(v)` binds a number (used by
 /// [`ControlAffine::bind_params`] and numeric evaluation), `None` keeps it
 /// symbolic.
+///
+/// The fields are private: [`ControlAffine::new`] checks them together, and the accessors
+/// ([`ControlAffine::states`], [`ControlAffine::f`], [`ControlAffine::g`], …) read them, so a
+/// system in hand always passed that check.
 #[derive(Clone, Debug)]
 pub struct ControlAffine {
     /// A human-readable name ("flexible-joint arm").
-    pub name: String,
+    pub(crate) name: String,
     /// State symbols, in order.
-    pub states: Vec<Symbol>,
+    pub(crate) states: Vec<Symbol>,
     /// Input symbols (names only: the dynamics are affine in them).
-    pub inputs: Vec<Symbol>,
+    pub(crate) inputs: Vec<Symbol>,
     /// Drift vector field `f(x)`, one entry per state.
-    pub f: Vec<Expr>,
+    pub(crate) f: Vec<Expr>,
     /// Input vector fields: `g[j]` multiplies input `j`; each has one entry per state.
-    pub g: Vec<Vec<Expr>>,
+    pub(crate) g: Vec<Vec<Expr>>,
     /// Outputs `h_i(x)` (possibly empty).
-    pub outputs: Vec<Expr>,
+    pub(crate) outputs: Vec<Expr>,
     /// Parameters: bound to a number, or symbolic (`None`).
-    pub params: BTreeMap<Symbol, Option<f64>>,
+    pub(crate) params: BTreeMap<Symbol, Option<f64>>,
 }
 
 impl ControlAffine {
@@ -128,6 +132,41 @@ impl ControlAffine {
         })
     }
 
+    /// The system's name ("flexible-joint arm").
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// State symbols $x_1, \dots, x_n$, in order.
+    pub fn states(&self) -> &[Symbol] {
+        &self.states
+    }
+
+    /// Input symbols $u_1, \dots, u_m$ (names only: the dynamics are affine in them).
+    pub fn inputs(&self) -> &[Symbol] {
+        &self.inputs
+    }
+
+    /// The drift $f(x)$, one entry per state.
+    pub fn f(&self) -> &[Expr] {
+        &self.f
+    }
+
+    /// The input fields: `g()[j]` $= g_j(x)$ multiplies input $u_j$, one entry per state.
+    pub fn g(&self) -> &[Vec<Expr>] {
+        &self.g
+    }
+
+    /// The outputs $h_i(x)$ (possibly none).
+    pub fn outputs(&self) -> &[Expr] {
+        &self.outputs
+    }
+
+    /// The parameters: bound to a number, or symbolic (`None`).
+    pub fn params(&self) -> &BTreeMap<Symbol, Option<f64>> {
+        &self.params
+    }
+
     /// Number of states `n`.
     pub fn n(&self) -> usize {
         self.states.len()
@@ -136,6 +175,14 @@ impl ControlAffine {
     /// Number of inputs `m`.
     pub fn m(&self) -> usize {
         self.inputs.len()
+    }
+
+    /// The same system with every parameter symbolic (the bound values dropped), for
+    /// derivations that must hold for all parameter values.
+    pub fn unbind_params(&self) -> Self {
+        let mut sys = self.clone();
+        sys.params.values_mut().for_each(|v| *v = None);
+        sys
     }
 
     /// The same system with every bound parameter substituted by its number

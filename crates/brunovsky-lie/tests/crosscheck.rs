@@ -64,15 +64,15 @@ proptest! {
         let sys = &systems()[which];
         let n = sys.n();
         let x = &x[..n];
-        let ad1 = lie_bracket(&sys.f, &sys.g[0], &sys.states);
-        close(&eval_vec(&ad1, &sys.states, x), &fd_bracket(&sys.f, &sys.g[0], &sys.states, x))?;
+        let ad1 = lie_bracket(sys.f(), &sys.g()[0], sys.states());
+        close(&eval_vec(&ad1, sys.states(), x), &fd_bracket(sys.f(), &sys.g()[0], sys.states(), x))?;
         // second bracket: [f, ad_f g] against differences of the (symbolic, then evaluated) ad_f g
-        let ad2 = lie_bracket(&sys.f, &ad1, &sys.states);
-        close(&eval_vec(&ad2, &sys.states, x), &fd_bracket(&sys.f, &ad1, &sys.states, x))?;
+        let ad2 = lie_bracket(sys.f(), &ad1, sys.states());
+        close(&eval_vec(&ad2, sys.states(), x), &fd_bracket(sys.f(), &ad1, sys.states(), x))?;
         // antisymmetry [g, f] = -[f, g]
-        let rev = lie_bracket(&sys.g[0], &sys.f, &sys.states);
-        let neg: Vec<f64> = eval_vec(&ad1, &sys.states, x).iter().map(|v| -v).collect();
-        close(&eval_vec(&rev, &sys.states, x), &neg)?;
+        let rev = lie_bracket(&sys.g()[0], sys.f(), sys.states());
+        let neg: Vec<f64> = eval_vec(&ad1, sys.states(), x).iter().map(|v| -v).collect();
+        close(&eval_vec(&rev, sys.states(), x), &neg)?;
     }
 
     #[test]
@@ -80,21 +80,21 @@ proptest! {
         let sys = &systems()[which];
         let n = sys.n();
         let x = &x[..n];
-        let xs: Vec<Expr> = sys.states.iter().map(Expr::symbol).collect();
+        let xs: Vec<Expr> = sys.states().iter().map(Expr::symbol).collect();
         // h = x1 sin(x_n) + x_n^2 / 2
         let h = &xs[0] * xs[n - 1].sin() + xs[n - 1].powi(2) / Expr::int(2);
-        let lf = lie_derivative(&h, &sys.f, &sys.states);
-        let fx = eval_vec(&sys.f, &sys.states, x);
+        let lf = lie_derivative(&h, sys.f(), sys.states());
+        let fx = eval_vec(sys.f(), sys.states(), x);
         close(
-            &eval_vec(std::slice::from_ref(&lf), &sys.states, x),
-            &fd_directional(std::slice::from_ref(&h), &fx, &sys.states, x),
+            &eval_vec(std::slice::from_ref(&lf), sys.states(), x),
+            &fd_directional(std::slice::from_ref(&h), &fx, sys.states(), x),
         )?;
         // L_f^2 h and L_g L_f h
-        let lf2 = lie_derivative(&lf, &sys.f, &sys.states);
-        close(&eval_vec(&[lf2], &sys.states, x), &fd_directional(std::slice::from_ref(&lf), &fx, &sys.states, x))?;
-        let gx = eval_vec(&sys.g[0], &sys.states, x);
-        let lglf = lie_derivative(&lf, &sys.g[0], &sys.states);
-        close(&eval_vec(&[lglf], &sys.states, x), &fd_directional(&[lf], &gx, &sys.states, x))?;
+        let lf2 = lie_derivative(&lf, sys.f(), sys.states());
+        close(&eval_vec(&[lf2], sys.states(), x), &fd_directional(std::slice::from_ref(&lf), &fx, sys.states(), x))?;
+        let gx = eval_vec(&sys.g()[0], sys.states(), x);
+        let lglf = lie_derivative(&lf, &sys.g()[0], sys.states());
+        close(&eval_vec(&[lglf], sys.states(), x), &fd_directional(&[lf], &gx, sys.states(), x))?;
     }
 
     #[test]
@@ -112,10 +112,10 @@ proptest! {
         close(&back, &x)?;
         // d/dt T(x(t)) under u = alpha + beta v equals (z2, z3, z4, v): finite difference in time
         let u = ct.control(&x, v);
-        let fx = eval_vec(&sys.f, &sys.states, &x);
-        let gx = eval_vec(&sys.g[0], &sys.states, &x);
+        let fx = eval_vec(sys.f(), sys.states(), &x);
+        let gx = eval_vec(&sys.g()[0], sys.states(), &x);
         let xdot: Vec<f64> = fx.iter().zip(&gx).map(|(f, g)| f + g * u).collect();
-        let zdot = fd_directional(&fl.t, &xdot, &sys.states, &x);
+        let zdot = fd_directional(&fl.t, &xdot, sys.states(), &x);
         close(&zdot, &[z[1], z[2], z[3], v])?;
     }
 

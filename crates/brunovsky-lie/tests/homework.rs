@@ -158,29 +158,29 @@ fn homework_tinv() -> Vec<Expr> {
 #[test]
 fn drift_eq_1_is_right_and_eq_2_has_k_for_g_in_the_gravity_term() {
     let sys = flexible_joint(false);
-    assert!(same(&sys.f[2], &f3()));
-    assert!(same(&sys.f[3], &f4()));
+    assert!(same(&sys.f()[2], &f3()));
+    assert!(same(&sys.f()[3], &f4()));
     // eq. (2), 4th row as printed: -F2 x4/J2 - K d m cos(x2)/J2 - K x2/J2 + K x1/(J2 N)
     let printed = -(s("F2") * s("x4")) / s("J2")
         - s("K") * s("d") * s("m") * s("x2").cos() / s("J2")
         - s("K") * s("x2") / s("J2")
         + s("K") * s("x1") / (s("J2") * s("N"));
-    assert!(!same(&sys.f[3], &printed));
+    assert!(!same(&sys.f()[3], &printed));
     let fixed = -(s("F2") * s("x4")) / s("J2")
         - s("g") * s("d") * s("m") * s("x2").cos() / s("J2")
         - s("K") * s("x2") / s("J2")
         + s("K") * s("x1") / (s("J2") * s("N"));
-    assert!(same(&sys.f[3], &fixed));
+    assert!(same(&sys.f()[3], &fixed));
     // eq. (2), 3rd row as printed
     let printed3 = -(s("F1") * s("x3")) / s("J1") - s("K") * s("x2") / (s("J1") * s("N"))
         + s("K") * s("x1") / (s("J1") * s("N").powi(2));
-    assert!(same(&sys.f[2], &printed3));
+    assert!(same(&sys.f()[2], &printed3));
 }
 
 #[test]
 fn eq_11_misprints_the_first_entry_of_ad3_g() {
     let sys = flexible_joint(false);
-    let ad = brunovsky_lie::ad_chain(&sys.f, &sys.g[0], 3, &sys.states);
+    let ad = brunovsky_lie::ad_chain(sys.f(), &sys.g()[0], 3, sys.states());
     let (j1, f1, k, n) = (s("J1"), s("F1"), s("K"), s("N"));
     let in_eq_4 = -(f1.powi(2) / j1.powi(3)) - &k / &(j1.powi(2) * n.powi(2));
     let in_eq_11 = -(f1.powi(3) / j1.powi(4)) - &k / &(j1.powi(2) * n.powi(2));
@@ -191,16 +191,16 @@ fn eq_11_misprints_the_first_entry_of_ad3_g() {
 #[test]
 fn brackets_of_the_distribution_vanish_eqs_5_to_7() {
     let sys = flexible_joint(false);
-    let ad = brunovsky_lie::ad_chain(&sys.f, &sys.g[0], 3, &sys.states);
+    let ad = brunovsky_lie::ad_chain(sys.f(), &sys.g()[0], 3, sys.states());
     for (i, j) in [(0, 1), (0, 2), (1, 2)] {
-        let b = lie_bracket(&ad[i], &ad[j], &sys.states);
+        let b = lie_bracket(&ad[i], &ad[j], sys.states());
         assert!(b.iter().all(zero), "[ad^{i} g, ad^{j} g] = {b:?}");
     }
     // ad_f^3 g depends on no state (eq. 4's claim that M is constant)
     for col in &ad {
         for e in col {
             assert!(
-                sys.states.iter().all(|x| !e.depends_on(x)),
+                sys.states().iter().all(|x| !e.depends_on(x)),
                 "{e} depends on the state"
             );
         }
@@ -361,7 +361,7 @@ fn compiled_tuple_matches_symbolic_and_inverts() {
     let fl = FeedbackLinearization::new(&sys, &s("x2")).unwrap();
     let ct = fl.compile().unwrap();
     let x = [std::f64::consts::FRAC_PI_6, std::f64::consts::FRAC_PI_3, 1.0, 2.0];
-    let bind: std::collections::HashMap<_, _> = sys.states.iter().cloned().zip(x).collect();
+    let bind: std::collections::HashMap<_, _> = sys.states().iter().cloned().zip(x).collect();
     let mut z = [0.0; 4];
     ct.t(&x, &mut z);
     for (i, e) in fl.t.iter().enumerate() {
@@ -416,7 +416,7 @@ fn compile_with_symbolic_parameters_is_a_typed_error() {
 fn homework_comparison_table() {
     let sys = flexible_joint(false);
     let fl = FeedbackLinearization::new(&sys, &s("x2")).unwrap();
-    let ad = brunovsky_lie::ad_chain(&sys.f, &sys.g[0], 3, &sys.states);
+    let ad = brunovsky_lie::ad_chain(sys.f(), &sys.g()[0], 3, sys.states());
     let rep = check_linearizability(&sys, &region(), RankTolerance::default()).unwrap();
     let inv = fl.inverse.as_ref().unwrap();
     let zmap: std::collections::HashMap<_, _> = inv
@@ -430,7 +430,7 @@ fn homework_comparison_table() {
         - s("K") * s("d") * s("m") * s("x2").cos() / s("J2")
         - s("K") * s("x2") / s("J2")
         + s("K") * s("x1") / (s("J2") * s("N"));
-    rows.push(("(2) f4".into(), printed2, sys.f[3].clone()));
+    rows.push(("(2) f4".into(), printed2, sys.f()[3].clone()));
     let hw = homework_m();
     for j in 0..4 {
         for i in 0..4 {
@@ -468,7 +468,7 @@ fn homework_comparison_table() {
         int(0),
         -(s("F2") / s("J2")),
     ];
-    let grad = brunovsky_lie::jacobian_of(&[fl.t[2].clone()], &sys.states);
+    let grad = brunovsky_lie::jacobian_of(&[fl.t[2].clone()], sys.states());
     for (j, e) in printed15.into_iter().enumerate() {
         rows.push((format!("(15) d(L_f^2 h)/dx{}", j + 1), e, grad[0][j].clone()));
     }

@@ -120,7 +120,7 @@ fn kinematic_unicycle_g0_is_not_involutive_and_the_ranks_stall() {
 fn kinematic_unicycle_decoupling_is_singular_everywhere() {
     // A = [[cos th, 0], [sin th, 0]] (the w column is zero): no vector relative degree
     let sys = kinematic_unicycle();
-    let err = MimoLinearization::new(&sys, &sys.outputs).unwrap_err();
+    let err = MimoLinearization::new(&sys, sys.outputs()).unwrap_err();
     assert!(err.to_string().contains("singular everywhere"), "{err}");
 }
 
@@ -131,13 +131,13 @@ fn kinematic_unicycle_decoupling_is_singular_everywhere() {
 #[test]
 fn unicycle_dynamic_extension_gives_2_2_and_det_v() {
     let sys = kinematic_unicycle();
-    let ext = dynamic_extension(&sys, &sys.outputs).unwrap();
+    let ext = dynamic_extension(&sys, sys.outputs()).unwrap();
     assert_eq!(ext.steps.len(), 1);
     assert_eq!(ext.steps[0].delayed, syms(&["v"]));
     assert_eq!(ext.steps[0].new_states, syms(&["v"]));
     assert_eq!(ext.steps[0].new_inputs, syms(&["v_dot"]));
-    assert_eq!(ext.system.states, syms(&["x", "y", "th", "v"]));
-    assert_eq!(ext.system.inputs, syms(&["v_dot", "w"]));
+    assert_eq!(ext.system.states(), syms(&["x", "y", "th", "v"]));
+    assert_eq!(ext.system.inputs(), syms(&["v_dot", "w"]));
     assert_eq!(ext.after.r, vec![2, 2]);
     assert!(ext.full_state && ext.after.exists);
     let a = &ext.after.decoupling;
@@ -157,7 +157,7 @@ fn unicycle_dynamic_extension_gives_2_2_and_det_v() {
     let det = ext.after.det.clone().unwrap();
     assert!((det - s("v")).is_zero().is_zero());
     // the extended system is linearized by (x, y): the normal form holds as an identity
-    let lin = MimoLinearization::new(&ext.system, &sys.outputs).unwrap();
+    let lin = MimoLinearization::new(&ext.system, sys.outputs()).unwrap();
     assert!(lin.is_full_state());
     assert!(
         matches!(lin.singular_set, SingularSet::Zeros(_)),

@@ -22,7 +22,7 @@ fn two_link(c: &mut Criterion) {
     g.bench_function("drift/generic_f64", |b| b.iter(|| arm.drift(black_box(&x))));
     // the same drift from the symbolic model, parameters bound, compiled to a straight-line program
     let sys = arm.control_affine().bind_params();
-    let compiled = compile(&sys.f, &sys.states).expect("drift compiles");
+    let compiled = compile(sys.f(), sys.states()).expect("drift compiles");
     let mut ev = compiled.evaluator();
     let mut out = [0.0; 4];
     g.bench_function("drift/compiled_expr", |b| {
@@ -54,7 +54,7 @@ fn flexible_joint(c: &mut Criterion) {
     });
     g.bench_function("drift/generic_f64", |b| b.iter(|| arm.drift(black_box(&x))));
     let sys = arm.control_affine().bind_params();
-    let compiled = compile(&sys.f, &sys.states).expect("drift compiles");
+    let compiled = compile(sys.f(), sys.states()).expect("drift compiles");
     let mut ev = compiled.evaluator();
     let mut out = [0.0; 4];
     g.bench_function("drift/compiled_expr", |b| {

@@ -90,8 +90,8 @@ fn main() -> Result<(), PlantError> {
     println!(
         "control-affine: {} states {:?}, inputs {:?}",
         sys.n(),
-        sys.states,
-        sys.inputs
+        sys.states(),
+        sys.inputs()
     );
     Ok(())
 }

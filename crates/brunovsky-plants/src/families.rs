@@ -244,16 +244,16 @@ mod tests {
                 let sys = load_family(family, n).unwrap_or_else(|e| panic!("{family} n = {n}: {e}"));
                 assert_eq!(sys.n(), n, "{family} n = {n}");
                 assert_eq!(sys.m(), 1, "{family} n = {n}");
-                assert_eq!(sys.f.len(), n);
-                assert_eq!(sys.g[0].len(), n);
-                let names: Vec<&str> = sys.states.iter().map(|s| s.name()).collect();
+                assert_eq!(sys.f().len(), n);
+                assert_eq!(sys.g()[0].len(), n);
+                let names: Vec<&str> = sys.states().iter().map(|s| s.name()).collect();
                 let want: Vec<String> = (1..=n).map(|i| format!("x{i}")).collect();
                 assert_eq!(names, want);
-                assert_eq!(sys.outputs.len(), 1);
-                assert_eq!(sys.outputs[0], Expr::symbol(&sys.states[0]));
-                assert!(sys.params.is_empty());
+                assert_eq!(sys.outputs().len(), 1);
+                assert_eq!(sys.outputs()[0], Expr::symbol(&sys.states()[0]));
+                assert!(sys.params().is_empty());
                 // the input enters the last state only
-                for (i, gi) in sys.g[0].iter().enumerate() {
+                for (i, gi) in sys.g()[0].iter().enumerate() {
                     assert_eq!(gi.is_exact_zero(), i + 1 < n, "{family} n = {n}: g[{i}]");
                 }
             }
@@ -265,13 +265,13 @@ mod tests {
         for family in Family::ALL {
             for n in 2..=8 {
                 let sys = load_family(family, n).unwrap();
-                for (i, fi) in sys.f.iter().enumerate() {
+                for (i, fi) in sys.f().iter().enumerate() {
                     for s in fi.free_symbols() {
-                        let j = sys.states.iter().position(|x| *x == s).unwrap();
+                        let j = sys.states().iter().position(|x| *x == s).unwrap();
                         assert!(j <= i + 1, "{family} n = {n}: f[{i}] uses x{}", j + 1);
                     }
                 }
-                for s in sys.g[0][n - 1].free_symbols() {
+                for s in sys.g()[0][n - 1].free_symbols() {
                     assert_eq!(s.name(), "x1", "{family}: the input gain depends on x1 only");
                 }
             }

@@ -32,7 +32,7 @@
 //! assert_eq!(xdot[0], 0.0);
 //! // formulas, from the same code
 //! let sys = FlexibleJoint::symbolic().control_affine().unwrap();
-//! assert_eq!(sys.g[0][2].to_text(), "1/J1");
+//! assert_eq!(sys.g()[0][2].to_text(), "1/J1");
 //! ```
 
 #[cfg(feature = "dual")]

@@ -139,7 +139,7 @@ proptest! {
         // the kinematic system's outputs are fk
         let ks = num.kinematic_control_affine();
         let kb = common::system_bindings(&ks, q.as_slice());
-        let out: Vec<f64> = ks.outputs.iter().map(|e| eval(e, &kb)).collect();
+        let out: Vec<f64> = ks.outputs().iter().map(|e| eval(e, &kb)).collect();
         assert_close(&out, num.fk(&q).as_slice(), RTOL, "kinematic outputs");
     }
 }
@@ -172,15 +172,15 @@ fn flexible_joint_symbolic_fields() {
     let sys = FlexibleJoint::symbolic().control_affine().unwrap();
     assert_eq!(sys.n(), 4);
     assert_eq!(sys.m(), 1);
-    assert!(sys.params.values().all(Option::is_none));
-    let names: Vec<&str> = sys.params.keys().map(|s| s.name()).collect();
+    assert!(sys.params().values().all(Option::is_none));
+    let names: Vec<&str> = sys.params().keys().map(|s| s.name()).collect();
     assert_eq!(names.len(), 9, "{names:?}");
     for p in FlexibleJointParams::<f64>::NAMES {
         assert!(names.contains(p), "{p} missing from {names:?}");
     }
     let expect_g = brunovsky_sym::parse("1/J1").unwrap();
-    assert_eq!(sys.g[0][2], expect_g);
-    assert!(sys.g[0][0].is_exact_zero() && sys.g[0][1].is_exact_zero() && sys.g[0][3].is_exact_zero());
-    assert_eq!(sys.f[0], Expr::sym("x3"));
-    assert_eq!(sys.outputs, vec![Expr::sym("x2")]);
+    assert_eq!(sys.g()[0][2], expect_g);
+    assert!(sys.g()[0][0].is_exact_zero() && sys.g()[0][1].is_exact_zero() && sys.g()[0][3].is_exact_zero());
+    assert_eq!(sys.f()[0], Expr::sym("x3"));
+    assert_eq!(sys.outputs(), vec![Expr::sym("x2")]);
 }

@@ -228,7 +228,7 @@ fn expression_parameters() {
     let mut p = FlexibleJointParams::symbolic();
     p.k = Expr::int(2) * Expr::sym("c");
     let sys = FlexibleJoint::with_params(p).control_affine().unwrap();
-    let names: Vec<&str> = sys.params.keys().map(|s| s.name()).collect();
+    let names: Vec<&str> = sys.params().keys().map(|s| s.name()).collect();
     assert!(names.contains(&"c") && !names.contains(&"K"), "{names:?}");
     // a parameter expression using the input's name is rejected
     let mut p = FlexibleJointParams::symbolic();

@@ -64,13 +64,13 @@ fn every_shipped_file_loads() {
 #[test]
 fn flexible_joint_file_has_the_default_parameters() {
     let sys = load("flexible_joint.toml");
-    assert_eq!(names(&sys.states), ["q1", "q2", "w1", "w2"]);
-    assert_eq!(names(&sys.inputs), ["tau"]);
-    assert_eq!(sys.outputs, vec![Expr::sym("q2")]);
+    assert_eq!(names(sys.states()), ["q1", "q2", "w1", "w2"]);
+    assert_eq!(names(sys.inputs()), ["tau"]);
+    assert_eq!(sys.outputs(), vec![Expr::sym("q2")]);
     for (name, v) in FlexibleJointParams::default().to_named() {
-        assert_eq!(sys.params.get(&Symbol::new(name)), Some(&Some(v)), "{name}");
+        assert_eq!(sys.params().get(&Symbol::new(name)), Some(&Some(v)), "{name}");
     }
-    assert_eq!(sys.params.len(), 9);
+    assert_eq!(sys.params().len(), 9);
 }
 
 /// Symbolically: renaming the file's states q1 q2 w1 w2 to the plant's
@@ -84,24 +84,24 @@ fn flexible_joint_file_equals_plant_symbolically() {
         .map(|(a, b)| (Symbol::new(a), Expr::sym(b)))
         .collect();
     for i in 0..4 {
-        let d = file.f[i].subs(&rename) - plant.f[i].clone();
+        let d = file.f()[i].subs(&rename) - plant.f()[i].clone();
         assert!(
             d.is_zero().is_zero(),
             "f[{i}]: file {} vs plant {}",
-            file.f[i],
-            plant.f[i]
+            file.f()[i],
+            plant.f()[i]
         );
-        let d = file.g[0][i].subs(&rename) - plant.g[0][i].clone();
+        let d = file.g()[0][i].subs(&rename) - plant.g()[0][i].clone();
         assert!(
             d.is_zero().is_zero(),
             "g[{i}]: file {} vs plant {}",
-            file.g[0][i],
-            plant.g[0][i]
+            file.g()[0][i],
+            plant.g()[0][i]
         );
     }
-    assert_eq!(file.outputs[0].subs(&rename), plant.outputs[0]);
+    assert_eq!(file.outputs()[0].subs(&rename), plant.outputs()[0]);
     // a control: without the renaming the fields differ
-    assert!(!(file.f[3].clone() - plant.f[3].clone()).is_zero().is_zero());
+    assert!(!(file.f()[3].clone() - plant.f()[3].clone()).is_zero().is_zero());
 }
 
 /// Bindings `params ∪ states` for a file evaluated at `x` with parameters `p`.
@@ -112,8 +112,8 @@ fn at(p: &[(&'static str, f64)], states: &[&str], x: &[f64]) -> HashMap<Symbol, 
 }
 
 fn eval_fg(sys: &ControlAffine, b: &HashMap<Symbol, f64>) -> (Vec<f64>, Vec<f64>) {
-    let f = sys.f.iter().map(|e| eval(e, b)).collect();
-    let g = sys.g.iter().flatten().map(|e| eval(e, b)).collect();
+    let f = sys.f().iter().map(|e| eval(e, b)).collect();
+    let g = sys.g().iter().flatten().map(|e| eval(e, b)).collect();
     (f, g)
 }
 
@@ -188,10 +188,10 @@ proptest! {
 #[test]
 fn two_link_file_defaults() {
     let file = load("two_link_arm.toml");
-    assert_eq!(names(&file.inputs), ["tau1", "tau2"]);
-    assert_eq!(file.outputs, vec![Expr::sym("q1"), Expr::sym("q2")]);
+    assert_eq!(names(file.inputs()), ["tau1", "tau2"]);
+    assert_eq!(file.outputs(), vec![Expr::sym("q1"), Expr::sym("q2")]);
     for (name, v) in TwoLinkParams::default().to_named() {
-        assert_eq!(file.params.get(&Symbol::new(name)), Some(&Some(v)), "{name}");
+        assert_eq!(file.params().get(&Symbol::new(name)), Some(&Some(v)), "{name}");
     }
     let plant = TwoLinkArm::default();
     let x = [0.3, -1.1, 0.7, 2.0];
@@ -228,17 +228,17 @@ g = ["0", "1"]
 #[test]
 fn symbolic_parameters_and_both_g_forms() {
     let sys = parse_system(GOOD, "good.toml").unwrap();
-    assert_eq!(sys.params.get(&Symbol::new("a")), Some(&Some(2.0)));
+    assert_eq!(sys.params().get(&Symbol::new("a")), Some(&Some(2.0)));
     let src = GOOD.replace("a = 2.0", "a = \"symbolic\"");
     let sys = parse_system(&src, "sym.toml").unwrap();
-    assert_eq!(sys.params.get(&Symbol::new("a")), Some(&None));
+    assert_eq!(sys.params().get(&Symbol::new("a")), Some(&None));
     // the list-of-columns form for one input is the same system
     let cols = GOOD.replace(r#"g = ["0", "1"]"#, r#"g = [["0", "1"]]"#);
     let sys2 = parse_system(&cols, "cols.toml").unwrap();
-    assert_eq!(sys2.g, parse_system(GOOD, "good.toml").unwrap().g);
+    assert_eq!(sys2.g(), parse_system(GOOD, "good.toml").unwrap().g());
     // integer parameter values are numbers too
     let sys3 = parse_system(&GOOD.replace("a = 2.0", "a = 2"), "int.toml").unwrap();
-    assert_eq!(sys3.params.get(&Symbol::new("a")), Some(&Some(2.0)));
+    assert_eq!(sys3.params().get(&Symbol::new("a")), Some(&Some(2.0)));
     // a system without inputs
     let none = "name = \"free\"\nstates = [\"x\"]\n[dynamics]\nf = [\"-x\"]\n";
     assert_eq!(parse_system(none, "free.toml").unwrap().m(), 0);
@@ -444,18 +444,22 @@ fn missing_file_is_an_io_error() {
 fn two_link_file_equals_plant_symbolically() {
     let file = load("two_link_arm.toml");
     let plant = TwoLinkArm::symbolic().control_affine().unwrap();
-    assert_eq!(names(&file.states), names(&plant.states));
+    assert_eq!(names(file.states()), names(plant.states()));
     for i in 0..4 {
-        let d = file.f[i].clone() - plant.f[i].clone();
+        let d = file.f()[i].clone() - plant.f()[i].clone();
         assert!(d.is_zero().is_zero(), "f[{i}]");
         for j in 0..2 {
-            let d = file.g[j][i].clone() - plant.g[j][i].clone();
+            let d = file.g()[j][i].clone() - plant.g()[j][i].clone();
             assert!(d.is_zero().is_zero(), "g[{j}][{i}]");
         }
     }
     // a control: different rows are not equal
-    assert!(!(file.f[2].clone() - plant.f[3].clone()).is_zero().is_zero());
-    assert!(!(file.g[0][2].clone() - plant.g[1][3].clone()).is_zero().is_zero());
+    assert!(!(file.f()[2].clone() - plant.f()[3].clone()).is_zero().is_zero());
+    assert!(
+        !(file.g()[0][2].clone() - plant.g()[1][3].clone())
+            .is_zero()
+            .is_zero()
+    );
 }
 
 #[test]

@@ -44,9 +44,9 @@ fn generated_file_loads_and_matches_spongs_equations() {
     let k = [100.0, 250.0];
     let text = flexible_system_toml(&robot, &k, None).unwrap();
     let sys = brunovsky_plants::parse_system(&text, "generated").unwrap();
-    assert_eq!(sys.states.len(), 8);
-    assert_eq!(sys.inputs.len(), 2);
-    assert_eq!(sys.outputs.len(), 2);
+    assert_eq!(sys.states().len(), 8);
+    assert_eq!(sys.inputs().len(), 2);
+    assert_eq!(sys.outputs().len(), 2);
     let rigid = Model::with_options(robot.clone(), ModelOptions { armature: false }).unwrap();
     let jm = robot.armature(); // [0.5, 0.4]
     let mut seed = 7u64;
@@ -58,11 +58,11 @@ fn generated_file_loads_and_matches_spongs_equations() {
     };
     for _ in 0..10 {
         let x: Vec<f64> = (0..8).map(|_| next()).collect();
-        let mut b: HashMap<Symbol, f64> = sys.states.iter().cloned().zip(x.iter().copied()).collect();
-        for (p, v) in &sys.params {
+        let mut b: HashMap<Symbol, f64> = sys.states().iter().cloned().zip(x.iter().copied()).collect();
+        for (p, v) in sys.params() {
             b.insert(p.clone(), v.unwrap());
         }
-        let f: Vec<f64> = sys.f.iter().map(|e| e.eval(&b).unwrap()).collect();
+        let f: Vec<f64> = sys.f().iter().map(|e| e.eval(&b).unwrap()).collect();
         let (ql, wl, qm, wm) = (&x[0..2], &x[2..4], &x[4..6], &x[6..8]);
         let e = rigid.evaluate(ql, wl);
         let spring = Vector2::new(k[0] * (ql[0] - qm[0]), k[1] * (ql[1] - qm[1]));
@@ -90,7 +90,7 @@ fn generated_file_loads_and_matches_spongs_equations() {
                 want[i]
             );
         }
-        for (j, col) in sys.g.iter().enumerate() {
+        for (j, col) in sys.g().iter().enumerate() {
             for (i, gij) in col.iter().enumerate() {
                 let v = gij.eval(&b).unwrap();
                 let w = if i == 6 + j { 1.0 / jm[j] } else { 0.0 };

@@ -32,12 +32,12 @@ pub fn eval(e: &Expr, b: &HashMap<Symbol, f64>) -> f64 {
 /// Bindings of a control-affine system: its bound parameters plus the state.
 pub fn system_bindings(sys: &ControlAffine, x: &[f64]) -> HashMap<Symbol, f64> {
     let mut b: HashMap<Symbol, f64> = sys
-        .params
+        .params()
         .iter()
         .filter_map(|(p, v)| v.map(|v| (p.clone(), v)))
         .collect();
-    assert_eq!(sys.states.len(), x.len());
-    for (s, v) in sys.states.iter().zip(x) {
+    assert_eq!(sys.states().len(), x.len());
+    for (s, v) in sys.states().iter().zip(x) {
         b.insert(s.clone(), *v);
     }
     b
@@ -46,9 +46,9 @@ pub fn system_bindings(sys: &ControlAffine, x: &[f64]) -> HashMap<Symbol, f64> {
 /// `f(x)` and the columns of `G(x)` of a system, numerically.
 pub fn eval_system(sys: &ControlAffine, x: &[f64]) -> (Vec<f64>, Vec<Vec<f64>>) {
     let b = system_bindings(sys, x);
-    let f = sys.f.iter().map(|e| eval(e, &b)).collect();
+    let f = sys.f().iter().map(|e| eval(e, &b)).collect();
     let g = sys
-        .g
+        .g()
         .iter()
         .map(|col| col.iter().map(|e| eval(e, &b)).collect())
         .collect();

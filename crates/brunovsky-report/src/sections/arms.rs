@@ -136,7 +136,7 @@ fn build(opts: &Options, s: &mut Section) -> Result<(), BoxError> {
         ]);
     }
     s.table(tgd);
-    let search = search_mimo_outputs(sys, &rep.indices, &sys.outputs, 64)?;
+    let search = search_mimo_outputs(sys, &rep.indices, sys.outputs(), 64)?;
     match &search.found {
         Some(found) => {
             let lin = brunovsky_lie::MimoLinearization::new(sys, found)?;

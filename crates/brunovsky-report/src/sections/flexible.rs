@@ -87,12 +87,12 @@ fn derivation(opts: &Options, s: &mut Section, sys: &ControlAffine, h: &Expr) ->
          (brackets `[f, g] = (dg/dx) f - (df/dx) g`).",
     );
     s.formula(
-        Math::eq(Math::ident("f"), column(&sys.f))
+        Math::eq(Math::ident("f"), column(sys.f()))
             .formula()
             .labeled("drift"),
     );
     s.formula(
-        Math::eq(Math::ident("g"), column(&sys.g[0]))
+        Math::eq(Math::ident("g"), column(&sys.g()[0]))
             .formula()
             .labeled("input field"),
     );

@@ -30,10 +30,10 @@ fn build(opts: &Options, s: &mut Section) -> Result<(), BoxError> {
     );
     let sym = Pendulum::symbolic().control_affine()?;
     let h = Expr::sym("x1") + Expr::sym("x2");
-    let lfh = lie_derivative(&h, &sym.f, &sym.states).simplify();
-    let lgh = lie_derivative(&h, &sym.g[0], &sym.states).simplify();
-    s.formula(Math::eq(Math::ident("f"), column(&sym.f)).formula());
-    s.formula(Math::eq(Math::ident("g"), column(&sym.g[0])).formula());
+    let lfh = lie_derivative(&h, sym.f(), sym.states()).simplify();
+    let lgh = lie_derivative(&h, &sym.g()[0], sym.states()).simplify();
+    s.formula(Math::eq(Math::ident("f"), column(sym.f())).formula());
+    s.formula(Math::eq(Math::ident("g"), column(&sym.g()[0])).formula());
     let lie = |v: &str| {
         Math::seq(&[
             Math::subscript(Math::ident("L"), Math::ident(v)),

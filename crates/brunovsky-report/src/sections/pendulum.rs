@@ -41,14 +41,17 @@ fn build(opts: &Options, s: &mut Section) -> Result<(), BoxError> {
          (defaults m = {} kg, l = {} m, g = {} m/s^2, b = {} N s/m):",
         p.m, p.l, p.g, p.b
     ));
-    s.formula(Math::eq(Math::ident("f"), column(&sym.f)).formula());
+    s.formula(Math::eq(Math::ident("f"), column(sym.f())).formula());
     // The Jacobian, symbolically, and at the two equilibria the slides linearize about.
-    let jac = jacobian(&sym.f, &sym.states);
+    let jac = jacobian(sym.f(), sym.states());
     s.formula(Math::eq(Math::words("∂f/∂x"), matrix(&jac)).formula());
     let at = |x1: Expr| -> Vec<Vec<Expr>> {
-        let map: HashMap<Symbol, Expr> = [(sym.states[0].clone(), x1), (sym.states[1].clone(), Expr::zero())]
-            .into_iter()
-            .collect();
+        let map: HashMap<Symbol, Expr> = [
+            (sym.states()[0].clone(), x1),
+            (sym.states()[1].clone(), Expr::zero()),
+        ]
+        .into_iter()
+        .collect();
         jac.iter()
             .map(|r| r.iter().map(|e| e.subs(&map).simplify()).collect())
             .collect()
