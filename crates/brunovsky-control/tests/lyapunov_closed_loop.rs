@@ -3,8 +3,8 @@
 //! and its Jacobian has exactly the placed poles -1, -2, -3, -4 (T is a
 //! diffeomorphism, so the spectrum of the linearization is that of A_c + B_c k^T).
 
-use brunovsky_control::feedback::closed_loop_system;
-use brunovsky_control::lyapunov::{EquilibriumSearch, SearchBox, Stability, find_equilibria};
+use brunovsky_control::closed_loop_system;
+use brunovsky_control::{EquilibriumSearch, SearchBox, Stability, find_equilibria};
 use brunovsky_plants::FlexibleJoint;
 
 #[test]
@@ -12,7 +12,7 @@ fn closed_loop_equilibrium_has_the_placed_poles() {
     let arm = FlexibleJoint::default();
     let p = arm.params().clone();
     let sys = arm.control_affine();
-    let cl = closed_loop_system(&sys, &sys.outputs[0], &[-24.0, -50.0, -35.0, -10.0]).unwrap();
+    let cl = closed_loop_system(&sys, &sys.outputs()[0], &[-24.0, -50.0, -35.0, -10.0]).unwrap();
     assert_eq!(cl.m(), 0);
     let bx = SearchBox::new(vec![(-2.0, 2.0), (-1.0, 1.0), (-1.0, 1.0), (-1.0, 1.0)]).unwrap();
     let opts = EquilibriumSearch {

@@ -9,9 +9,9 @@
 use std::f64::consts::PI;
 use std::path::Path;
 
-use brunovsky_control::claims::{ClaimParams, ClaimValue, ClaimsFile, Derived, check_claims};
 use brunovsky_control::{
-    ControlError, FeedbackLinearizingController, LinearizedLoop, Shard, chain_gains_real, par_sweep,
+    ClaimParams, ClaimValue, ClaimsFile, ControlError, Derived, FeedbackLinearizingController,
+    LinearizedLoop, Shard, chain_gains_real, check_claims, par_sweep,
 };
 use brunovsky_lie::{
     CompiledTuple, ControlAffine, Derivation, FeedbackLinearization, Region, lie_derivative,
@@ -91,12 +91,12 @@ fn derivation(opts: &Options, s: &mut Section, sys: &ControlAffine, h: &Expr) ->
          (brackets `[f, g] = (dg/dx) f - (df/dx) g`).",
     );
     s.formula(
-        Math::eq(Math::ident("f"), column(&sys.f))
+        Math::eq(Math::ident("f"), column(sys.f()))
             .formula()
             .labeled("drift"),
     );
     s.formula(
-        Math::eq(Math::ident("g"), column(&sys.g[0]))
+        Math::eq(Math::ident("g"), column(&sys.g()[0]))
             .formula()
             .labeled("input field"),
     );
@@ -392,7 +392,7 @@ fn derived_text(d: &Derived) -> String {
     }
 }
 
-/// The homework's claims, read and checked by `brunovsky_control::claims`
+/// The homework's claims, read and checked by `brunovsky_control::check_claims`
 /// against the system file [`SYSTEM`], exactly as `brunovsky check` does.
 fn claims(opts: &Options, s: &mut Section) -> Result<(), BoxError> {
     s.heading("The homework's printed results, claim by claim");
