@@ -525,6 +525,11 @@ impl NumFn {
         }
     }
 
+    /// How many times the program has been evaluated.
+    pub(crate) fn evaluations(&self) -> usize {
+        self.evaluations
+    }
+
     /// Announces that the next `count` evaluations are one pass (a region's sample points):
     /// with at least [`JIT_BREAK_EVEN_EVALUATIONS`] of them the program is compiled now,
     /// otherwise not before the pass is over (and then only after [`JIT_AFTER_EVALUATIONS`]

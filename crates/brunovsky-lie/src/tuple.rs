@@ -108,6 +108,11 @@ pub const ROUND_TRIP_WORK: usize = 250_000;
 /// The fewest points [`FeedbackLinearization::check_round_trip`] checks (all of a smaller sample).
 pub const ROUND_TRIP_MIN_POINTS: usize = 32;
 
+/// The round trip's Newton solves announce their expected evaluations (for the evaluators'
+/// choice between interpreting and compiling) after this many points, at the rate measured on
+/// them.
+const ROUND_TRIP_PROBE_POINTS: usize = 16;
+
 /// The verdict of [`RoundTripCheck::holds`]: no closed-form failure, no Newton solution at
 /// another preimage, and every point where Newton did not converge verified by a closed form.
 fn round_trip_holds(
@@ -317,7 +322,17 @@ impl FeedbackLinearization {
         if let Some(c) = closed.as_mut() {
             c.expect_evaluations(points.len());
         }
-        for x in points.iter().copied() {
+        for (i, x) in points.iter().copied().enumerate() {
+            if i == ROUND_TRIP_PROBE_POINTS {
+                // Newton's evaluations per point are known only by running it: after the
+                // first points, announce what the rest will take at the same rate, so a long
+                // pass compiles T and its Jacobian once, up front (values do not depend on it)
+                let rest = points.len() - i;
+                for f in [&mut maps.t, &mut maps.jac] {
+                    let per_point = f.evaluations().div_ceil(i);
+                    f.expect_evaluations(per_point * rest);
+                }
+            }
             let z = t.eval_vec(x);
             if let Some(c) = closed.as_mut() {
                 let xh = c.eval_vec(&z);
