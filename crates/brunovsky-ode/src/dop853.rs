@@ -1,13 +1,19 @@
 //! Hairer's DOP853: explicit Runge–Kutta of order 8 with a 5(3) error
 //! estimate and 7th-order dense output.
 
-use nalgebra::SVector;
+use nalgebra::allocator::Allocator;
+use nalgebra::{DVector, DefaultAllocator, Dim, OVector, SVector};
 
 use crate::dopri5::{DEFAULT_MAX_STEPS, hairer_initial_step};
-use crate::driver::{Stepper, check_attempts, check_step_options, combine, drive, eps, is_finite, stages};
-use crate::solution::{Segment, Stats};
+use crate::driver::{
+    Stepper, check_attempts, check_step_options, combine_into, drive, eps, is_finite, norm_sq, stages,
+    step_point, zeros,
+};
+use crate::rhs::{DynField, Field, FixedField};
+use crate::solution::{OSegment, OSolution, Stats};
+use crate::span::OSpan;
 use crate::tableau::{DOP853 as T, DOP853_DENSE, DOP853_E3};
-use crate::{Integrator, OdeError, Rhs, Solution, Span, Tolerance};
+use crate::{DSolution, DSpan, DynRhs, Integrator, OdeError, Rhs, Solution, Span, Tolerance};
 
 /// DOP853 (Hairer's 8(5,3) pair): the reference integrator for tight
 /// tolerances, so tests can compare against a near-exact solution.
@@ -117,120 +123,179 @@ impl Integrator for Dop853 {
         y0: &SVector<f64, N>,
         span: Span<'_, N>,
     ) -> Result<Solution<N>, OdeError> {
-        let rtol = self.rtol.to_vector::<N>("rtol")?;
-        let atol = self.atol.to_vector::<N>("atol")?;
+        self.run(&mut FixedField(rhs), y0, span)
+    }
+
+    fn integrate_dyn<R: DynRhs + ?Sized>(
+        &self,
+        rhs: &mut R,
+        y0: &DVector<f64>,
+        span: DSpan<'_>,
+    ) -> Result<DSolution, OdeError> {
+        self.run(&mut DynField(rhs), y0, span)
+    }
+}
+
+impl Dop853 {
+    /// The integration for either dimension type (stage buffers sized once here).
+    fn run<D: Dim, F: Field<D>>(
+        &self,
+        rhs: &mut F,
+        y0: &OVector<f64, D>,
+        span: OSpan<'_, D>,
+    ) -> Result<OSolution<D>, OdeError>
+    where
+        DefaultAllocator: Allocator<D>,
+    {
+        let dim = y0.shape_generic().0;
+        let rtol = self.rtol.to_vector("rtol", dim)?;
+        let atol = self.atol.to_vector("atol", dim)?;
         let (initial_step, max_step) = check_step_options(self.initial_step, self.max_step, self.max_steps)?;
-        let mut st = Dop853Stepper::<N> {
+        let mut st = Dop853Stepper::<D> {
             rtol,
             atol,
             initial_step,
             max_step,
             max_steps: self.max_steps,
             t: 0.0,
-            y: SVector::zeros(),
+            y: zeros(dim),
             t_end: 0.0,
             dir: 1.0,
             absh: 0.0,
             hmax: 0.0,
             h: 0.0,
             t_old: 0.0,
-            y_old: SVector::zeros(),
-            k: [SVector::zeros(); 16],
+            y_old: zeros(dim),
+            k: std::array::from_fn(|_| zeros(dim)),
             k0_pending: false,
             dense_ready: false,
-            f: [SVector::zeros(); 7],
+            f: std::array::from_fn(|_| zeros(dim)),
+            y_new: zeros(dim),
+            work: std::array::from_fn(|_| zeros(dim)),
         };
         drive(&mut st, rhs, y0, span, self.dense)
     }
 }
 
-struct Dop853Stepper<const N: usize> {
-    rtol: SVector<f64, N>,
-    atol: SVector<f64, N>,
+struct Dop853Stepper<D: Dim>
+where
+    DefaultAllocator: Allocator<D>,
+{
+    rtol: OVector<f64, D>,
+    atol: OVector<f64, D>,
     initial_step: Option<f64>,
     max_step: Option<f64>,
     max_steps: usize,
     t: f64,
-    y: SVector<f64, N>,
+    y: OVector<f64, D>,
     t_end: f64,
     dir: f64,
     absh: f64,
     hmax: f64,
     h: f64,
     t_old: f64,
-    y_old: SVector<f64, N>,
+    y_old: OVector<f64, D>,
     /// Stages 1..13 of the last step, and 14..16 once the dense output is built.
-    k: [SVector<f64, N>; 16],
+    k: [OVector<f64, D>; 16],
     k0_pending: bool,
     dense_ready: bool,
     /// Dense-output coefficients F_0..F_6 of the last step.
-    f: [SVector<f64, N>; 7],
+    f: [OVector<f64, D>; 7],
+    /// Work: the attempt's end state; a stage point, a stage sum, the error scale.
+    y_new: OVector<f64, D>,
+    work: [OVector<f64, D>; 3],
 }
 
 const SAFE: f64 = 0.9;
 const FAC_MIN: f64 = 0.333;
 const FAC_MAX: f64 = 6.0;
 
-impl<const N: usize> Dop853Stepper<N> {
-    fn build_dense<R: Rhs<N> + ?Sized>(&mut self, rhs: &mut R, stats: &mut Stats) {
+impl<D: Dim> Dop853Stepper<D>
+where
+    DefaultAllocator: Allocator<D>,
+{
+    fn build_dense<F: Field<D>>(&mut self, rhs: &mut F, stats: &mut Stats) {
         if self.dense_ready {
             return;
         }
         let h = self.h;
+        let [yi, acc, _] = &mut self.work;
         for s in 0..3 {
             let i = 13 + s;
-            let yi = self.y_old + combine(&DOP853_DENSE.a[s][..i], &self.k[..i]) * h;
-            self.k[i] = rhs.eval(self.t_old + DOP853_DENSE.c[s] * h, &yi);
+            combine_into(acc, &DOP853_DENSE.a[s][..i], &self.k[..i]);
+            step_point(yi, &self.y_old, acc, h);
+            rhs.eval_into(self.t_old + DOP853_DENSE.c[s] * h, yi, &mut self.k[i]);
         }
         stats.rhs_evals += 3;
-        let dy = self.y - self.y_old;
-        self.f[0] = dy;
-        self.f[1] = self.k[0] * h - dy;
-        self.f[2] = dy * 2.0 - (self.k[12] + self.k[0]) * h;
-        for r in 0..4 {
-            self.f[3 + r] = combine(&DOP853_DENSE.d[r], &self.k) * h;
+        let [f0, f1, f2, rest @ ..] = &mut self.f;
+        // F_0 = y - y_old, F_1 = h k_1 - F_0, F_2 = 2 F_0 - h (k_13 + k_1)
+        f0.zip_zip_apply(&self.y, &self.y_old, |o, a, b| *o = a - b);
+        f1.zip_zip_apply(&self.k[0], &*f0, |o, k, dy| *o = k * h - dy);
+        for ((o, dy), (k12, k0)) in f2
+            .iter_mut()
+            .zip(f0.iter())
+            .zip(self.k[12].iter().zip(self.k[0].iter()))
+        {
+            *o = dy * 2.0 - (k12 + k0) * h;
+        }
+        for (r, fr) in rest.iter_mut().enumerate() {
+            combine_into(acc, &DOP853_DENSE.d[r], &self.k);
+            fr.zip_apply(&*acc, |o, a| *o = a * h);
         }
         self.dense_ready = true;
     }
 }
 
-impl<const N: usize> Stepper<N> for Dop853Stepper<N> {
-    fn begin<R: Rhs<N> + ?Sized>(
+impl<D: Dim> Stepper<D> for Dop853Stepper<D>
+where
+    DefaultAllocator: Allocator<D>,
+{
+    fn begin<F: Field<D>>(
         &mut self,
-        rhs: &mut R,
+        rhs: &mut F,
         t: f64,
-        y: &SVector<f64, N>,
+        y: &OVector<f64, D>,
         t_end: f64,
         _hint: f64,
         stats: &mut Stats,
     ) -> Result<(), OdeError> {
         let span = (t_end - t).abs();
         self.t = t;
-        self.y = *y;
+        self.y.copy_from(y);
         self.t_end = t_end;
         self.dir = (t_end - t).signum();
-        let f0 = rhs.eval(t, y);
+        rhs.eval_into(t, y, &mut self.k[0]);
         stats.rhs_evals += 1;
-        if !is_finite(&f0) {
+        if !is_finite(&self.k[0]) {
             return Err(OdeError::NonFinite { t });
         }
-        self.k[0] = f0;
         self.k0_pending = false;
         let hmin = 16.0 * eps(t);
         self.hmax = self.max_step.unwrap_or(span).min(span);
         self.absh = match self.initial_step {
             Some(h0) => self.hmax.min(hmin.max(h0)),
             None => hairer_initial_step(
-                rhs, t, y, &f0, self.dir, self.hmax, &self.rtol, &self.atol, 8, stats,
+                rhs,
+                t,
+                y,
+                &self.k[0],
+                self.dir,
+                self.hmax,
+                &self.rtol,
+                &self.atol,
+                8,
+                stats,
+                &mut self.work,
             )
             .max(hmin),
         };
         Ok(())
     }
 
-    fn step<R: Rhs<N> + ?Sized>(&mut self, rhs: &mut R, stats: &mut Stats) -> Result<bool, OdeError> {
+    fn step<F: Field<D>>(&mut self, rhs: &mut F, stats: &mut Stats) -> Result<bool, OdeError> {
         if self.k0_pending {
-            self.k[0] = self.k[12];
+            let (head, tail) = self.k.split_at_mut(12);
+            std::mem::swap(&mut head[0], &mut tail[0]);
             self.k0_pending = false;
         }
         let t = self.t;
@@ -252,24 +317,35 @@ impl<const N: usize> Stepper<N> for Dop853Stepper<N> {
             if done {
                 h = self.t_end - t;
             }
-            stages(&T.a, &T.c, rhs, t, &self.y, h, &mut self.k[..13], 1..12);
+            let [yi, acc, sc] = &mut self.work;
+            stages(&T.a, &T.c, rhs, t, &self.y, h, &mut self.k[..13], yi, acc, 1..12);
             let t_new = if done { self.t_end } else { t + h };
             let h = t_new - t;
-            let y_new = self.y + combine(&T.b[..12], &self.k[..12]) * h;
-            self.k[12] = rhs.eval(t_new, &y_new);
+            combine_into(acc, &T.b[..12], &self.k[..12]);
+            step_point(&mut self.y_new, &self.y, acc, h);
+            rhs.eval_into(t_new, &self.y_new, &mut self.k[12]);
             stats.rhs_evals += 12;
 
-            let sc = self.atol + self.rtol.component_mul(&self.y.abs().sup(&y_new.abs()));
-            let e5 = combine(&T.e, &self.k[..13]).component_div(&sc).norm_squared();
-            let e3 = combine(&DOP853_E3, &self.k[..13])
-                .component_div(&sc)
-                .norm_squared();
+            // sc = atol + rtol max(|y|, |y_new|); e5, e3 = |e^T k / sc|^2
+            for ((o, (a, r)), (yv, yn)) in sc
+                .iter_mut()
+                .zip(self.atol.iter().zip(self.rtol.iter()))
+                .zip(self.y.iter().zip(self.y_new.iter()))
+            {
+                *o = a + r * yv.abs().max(yn.abs());
+            }
+            combine_into(acc, &T.e, &self.k[..13]);
+            yi.zip_zip_apply(&*acc, &*sc, |o, e, s| *o = e / s);
+            let e5 = norm_sq(yi);
+            combine_into(acc, &DOP853_E3, &self.k[..13]);
+            yi.zip_zip_apply(&*acc, &*sc, |o, e, s| *o = e / s);
+            let e3 = norm_sq(yi);
             let err = if e5 == 0.0 && e3 == 0.0 {
                 0.0
             } else {
-                h.abs() * e5 / ((e5 + 0.01 * e3) * N as f64).sqrt()
+                h.abs() * e5 / ((e5 + 0.01 * e3) * self.y.len() as f64).sqrt()
             };
-            let nonfinite = !err.is_finite() || !is_finite(&y_new) || !is_finite(&self.k[12]);
+            let nonfinite = !err.is_finite() || !is_finite(&self.y_new) || !is_finite(&self.k[12]);
             let fac11 = err.powf(1.0 / 8.0);
             if !nonfinite && err <= 1.0 {
                 let fac = (fac11 / SAFE).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
@@ -279,10 +355,10 @@ impl<const N: usize> Stepper<N> for Dop853Stepper<N> {
                 }
                 stats.steps += 1;
                 self.t_old = t;
-                self.y_old = self.y;
+                std::mem::swap(&mut self.y_old, &mut self.y);
+                std::mem::swap(&mut self.y, &mut self.y_new);
                 self.h = h;
                 self.t = t_new;
-                self.y = y_new;
                 self.absh = absh_new;
                 self.k0_pending = true;
                 self.dense_ready = false;
@@ -304,21 +380,21 @@ impl<const N: usize> Stepper<N> for Dop853Stepper<N> {
         self.t
     }
 
-    fn y(&self) -> &SVector<f64, N> {
+    fn y(&self) -> &OVector<f64, D> {
         &self.y
     }
 
-    fn interpolate<R: Rhs<N> + ?Sized>(&mut self, rhs: &mut R, t: f64, stats: &mut Stats) -> SVector<f64, N> {
+    fn interpolate<F: Field<D>>(&mut self, rhs: &mut F, t: f64, stats: &mut Stats) -> OVector<f64, D> {
         self.segment(rhs, stats).eval(t)
     }
 
-    fn segment<R: Rhs<N> + ?Sized>(&mut self, rhs: &mut R, stats: &mut Stats) -> Segment<N> {
+    fn segment<F: Field<D>>(&mut self, rhs: &mut F, stats: &mut Stats) -> OSegment<D> {
         self.build_dense(rhs, stats);
-        Segment::Dop853 {
+        OSegment::Dop853 {
             t0: self.t_old,
             h: self.h,
-            y0: self.y_old,
-            f: self.f,
+            y0: self.y_old.clone(),
+            f: self.f.clone(),
         }
     }
 }

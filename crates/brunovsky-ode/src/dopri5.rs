@@ -1,12 +1,15 @@
 //! Adaptive Dormand–Prince 5(4), with a standard (Hairer) step control and
 //! an ode45-compatible one.
 
-use nalgebra::SVector;
+use nalgebra::allocator::Allocator;
+use nalgebra::{DVector, DefaultAllocator, Dim, OVector, SVector};
 
-use crate::driver::{Stepper, check_attempts, check_step_options, drive, eps, is_finite};
-use crate::solution::{Segment, Stats, ntrp45};
+use crate::driver::{Stepper, check_attempts, check_step_options, drive, eps, is_finite, norm_sq, zeros};
+use crate::rhs::{DynField, Field, FixedField};
+use crate::solution::{OSegment, OSolution, Stats, ntrp45};
+use crate::span::OSpan;
 use crate::tableau::DORMAND_PRINCE_45 as DP;
-use crate::{Integrator, OdeError, Rhs, Solution, Span, Tolerance};
+use crate::{DSolution, DSpan, DynRhs, Integrator, OdeError, Rhs, Solution, Span, Tolerance};
 
 /// Default limit on step attempts for the adaptive methods.
 pub const DEFAULT_MAX_STEPS: usize = 1_000_000;
@@ -186,8 +189,33 @@ impl Integrator for DormandPrince45 {
         y0: &SVector<f64, N>,
         span: Span<'_, N>,
     ) -> Result<Solution<N>, OdeError> {
-        let mut rtol = self.rtol.to_vector::<N>("rtol")?;
-        let atol = self.atol.to_vector::<N>("atol")?;
+        self.run(&mut FixedField(rhs), y0, span)
+    }
+
+    fn integrate_dyn<R: DynRhs + ?Sized>(
+        &self,
+        rhs: &mut R,
+        y0: &DVector<f64>,
+        span: DSpan<'_>,
+    ) -> Result<DSolution, OdeError> {
+        self.run(&mut DynField(rhs), y0, span)
+    }
+}
+
+impl DormandPrince45 {
+    /// The integration for either dimension type (stage buffers sized once here).
+    fn run<D: Dim, F: Field<D>>(
+        &self,
+        rhs: &mut F,
+        y0: &OVector<f64, D>,
+        span: OSpan<'_, D>,
+    ) -> Result<OSolution<D>, OdeError>
+    where
+        DefaultAllocator: Allocator<D>,
+    {
+        let dim = y0.shape_generic().0;
+        let mut rtol = self.rtol.to_vector("rtol", dim)?;
+        let atol = self.atol.to_vector("atol", dim)?;
         if self.control == StepControl::Matlab {
             if let Tolerance::PerComponent(v) = &self.rtol {
                 return Err(OdeError::ScalarRtolRequired { len: v.len() });
@@ -197,16 +225,17 @@ impl Integrator for DormandPrince45 {
             rtol.iter_mut().for_each(|r| *r = r.max(floor));
         }
         let (initial_step, max_step) = check_step_options(self.initial_step, self.max_step, self.max_steps)?;
-        let mut st = Dp45Stepper::<N> {
+        let threshold = atol.component_div(&rtol);
+        let mut st = Dp45Stepper::<D> {
             control: self.control,
             rtol,
             atol,
-            threshold: atol.component_div(&rtol),
+            threshold,
             initial_step,
             max_step,
             max_steps: self.max_steps,
             t: 0.0,
-            y: SVector::zeros(),
+            y: zeros(dim),
             t_end: 0.0,
             dir: 1.0,
             absh: 0.0,
@@ -214,25 +243,31 @@ impl Integrator for DormandPrince45 {
             h: 0.0,
             facold: 1e-4,
             t_old: 0.0,
-            y_old: SVector::zeros(),
-            k: [SVector::zeros(); 7],
+            y_old: zeros(dim),
+            k: std::array::from_fn(|_| zeros(dim)),
             k0_pending: false,
+            y_new: zeros(dim),
+            fe: zeros(dim),
+            work: std::array::from_fn(|_| zeros(dim)),
         };
         drive(&mut st, rhs, y0, span, self.dense)
     }
 }
 
-struct Dp45Stepper<const N: usize> {
+struct Dp45Stepper<D: Dim>
+where
+    DefaultAllocator: Allocator<D>,
+{
     control: StepControl,
-    rtol: SVector<f64, N>,
-    atol: SVector<f64, N>,
-    threshold: SVector<f64, N>,
+    rtol: OVector<f64, D>,
+    atol: OVector<f64, D>,
+    threshold: OVector<f64, D>,
     initial_step: Option<f64>,
     max_step: Option<f64>,
     max_steps: usize,
     /// Current time and state; `k[0]` holds f(t, y) between steps.
     t: f64,
-    y: SVector<f64, N>,
+    y: OVector<f64, D>,
     t_end: f64,
     dir: f64,
     /// Magnitude of the next step to try.
@@ -243,12 +278,17 @@ struct Dp45Stepper<const N: usize> {
     /// Standard control: error of the last accepted step (PI memory).
     facold: f64,
     t_old: f64,
-    y_old: SVector<f64, N>,
+    y_old: OVector<f64, D>,
     /// Stages of the last accepted step (k[6] = f(t, y) after it).
-    k: [SVector<f64, N>; 7],
+    k: [OVector<f64, D>; 7],
     /// `k[6]` must move to `k[0]` before the next step (FSAL). Done lazily so
     /// that `k` describes the last accepted step until then.
     k0_pending: bool,
+    /// Work: the attempt's end state, its error combination $e^\top k$, and
+    /// three more (stage point, error ratios, initial-step rule).
+    y_new: OVector<f64, D>,
+    fe: OVector<f64, D>,
+    work: [OVector<f64, D>; 3],
 }
 
 /// Hairer's constants for dopri5.
@@ -258,33 +298,48 @@ const FAC_MIN: f64 = 0.2; // step may shrink to 1/5 ...
 const FAC_MAX: f64 = 10.0; // ... and grow 10-fold
 
 /// Hairer's automatic initial step (`hinit` of dopri5/dop853) for a method of
-/// order `order`; costs one evaluation.
+/// order `order`; costs one evaluation. `work` holds three vectors of the
+/// state's dimension (overwritten).
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn hairer_initial_step<const N: usize, R: Rhs<N> + ?Sized>(
-    rhs: &mut R,
+pub(crate) fn hairer_initial_step<D: Dim, F: Field<D>>(
+    rhs: &mut F,
     t: f64,
-    y: &SVector<f64, N>,
-    f0: &SVector<f64, N>,
+    y: &OVector<f64, D>,
+    f0: &OVector<f64, D>,
     dir: f64,
     hmax: f64,
-    rtol: &SVector<f64, N>,
-    atol: &SVector<f64, N>,
+    rtol: &OVector<f64, D>,
+    atol: &OVector<f64, D>,
     order: i32,
     stats: &mut Stats,
-) -> f64 {
-    let sk = atol + rtol.component_mul(&y.abs());
-    let dnf = f0.component_div(&sk).norm_squared();
-    let dny = y.component_div(&sk).norm_squared();
+    work: &mut [OVector<f64, D>; 3],
+) -> f64
+where
+    DefaultAllocator: Allocator<D>,
+{
+    let [sk, tmp, f1] = work;
+    for ((s, (a, r)), yv) in sk.iter_mut().zip(atol.iter().zip(rtol.iter())).zip(y.iter()) {
+        *s = a + r * yv.abs();
+    }
+    let sk = &*sk;
+    tmp.zip_zip_apply(f0, sk, |o, f, s| *o = f / s);
+    let dnf = norm_sq(tmp);
+    tmp.zip_zip_apply(y, sk, |o, yv, s| *o = yv / s);
+    let dny = norm_sq(tmp);
     let mut h = if dnf <= 1e-10 || dny <= 1e-10 {
         1e-6
     } else {
         (dny / dnf).sqrt() * 0.01
     };
     h = h.min(hmax);
-    let y1 = y + f0 * (dir * h);
-    let f1 = rhs.eval(t + dir * h, &y1);
+    let dh = dir * h;
+    tmp.zip_zip_apply(y, f0, |o, yv, f| *o = yv + f * dh);
+    rhs.eval_into(t + dir * h, tmp, f1);
     stats.rhs_evals += 1;
-    let der2 = (f1 - f0).component_div(&sk).norm() / h;
+    for ((o, (a, b)), s) in tmp.iter_mut().zip(f1.iter().zip(f0.iter())).zip(sk.iter()) {
+        *o = (a - b) / s;
+    }
+    let der2 = norm_sq(tmp).sqrt() / h;
     let der12 = der2.abs().max(dnf.sqrt());
     let h1 = if der12.is_nan() || der12 <= 1e-15 {
         (h * 1e-3).max(1e-6)
@@ -294,28 +349,30 @@ pub(crate) fn hairer_initial_step<const N: usize, R: Rhs<N> + ?Sized>(
     (100.0 * h).min(h1).min(hmax)
 }
 
-impl<const N: usize> Stepper<N> for Dp45Stepper<N> {
-    fn begin<R: Rhs<N> + ?Sized>(
+impl<D: Dim> Stepper<D> for Dp45Stepper<D>
+where
+    DefaultAllocator: Allocator<D>,
+{
+    fn begin<F: Field<D>>(
         &mut self,
-        rhs: &mut R,
+        rhs: &mut F,
         t: f64,
-        y: &SVector<f64, N>,
+        y: &OVector<f64, D>,
         t_end: f64,
         hint: f64,
         stats: &mut Stats,
     ) -> Result<(), OdeError> {
         let span = (t_end - t).abs();
         self.t = t;
-        self.y = *y;
+        self.y.copy_from(y);
         self.t_end = t_end;
         self.dir = (t_end - t).signum();
         self.facold = 1e-4;
-        let f0 = rhs.eval(t, y);
+        rhs.eval_into(t, y, &mut self.k[0]);
         stats.rhs_evals += 1;
-        if !is_finite(&f0) {
+        if !is_finite(&self.k[0]) {
             return Err(OdeError::NonFinite { t });
         }
-        self.k[0] = f0;
         self.k0_pending = false;
         let hmin = 16.0 * eps(t);
         match self.control {
@@ -327,8 +384,15 @@ impl<const N: usize> Stepper<N> for Dp45Stepper<N> {
                     None => {
                         let rtol = self.rtol[0];
                         let mut absh = self.hmax.min(hint);
-                        let rh =
-                            f0.component_div(&y.abs().sup(&self.threshold)).amax() / (0.8 * rtol.powf(0.2));
+                        let r = &mut self.work[0];
+                        for ((o, f), (yv, th)) in r
+                            .iter_mut()
+                            .zip(self.k[0].iter())
+                            .zip(y.iter().zip(self.threshold.iter()))
+                        {
+                            *o = f / yv.abs().max(*th);
+                        }
+                        let rh = r.amax() / (0.8 * rtol.powf(0.2));
                         if absh * rh > 1.0 {
                             absh = 1.0 / rh;
                         }
@@ -341,7 +405,17 @@ impl<const N: usize> Stepper<N> for Dp45Stepper<N> {
                 self.absh = match self.initial_step {
                     Some(h0) => self.hmax.min(hmin.max(h0)),
                     None => hairer_initial_step(
-                        rhs, t, y, &f0, self.dir, self.hmax, &self.rtol, &self.atol, 5, stats,
+                        rhs,
+                        t,
+                        y,
+                        &self.k[0],
+                        self.dir,
+                        self.hmax,
+                        &self.rtol,
+                        &self.atol,
+                        5,
+                        stats,
+                        &mut self.work,
                     )
                     .max(hmin),
                 };
@@ -350,9 +424,10 @@ impl<const N: usize> Stepper<N> for Dp45Stepper<N> {
         Ok(())
     }
 
-    fn step<R: Rhs<N> + ?Sized>(&mut self, rhs: &mut R, stats: &mut Stats) -> Result<bool, OdeError> {
+    fn step<F: Field<D>>(&mut self, rhs: &mut F, stats: &mut Stats) -> Result<bool, OdeError> {
         if self.k0_pending {
-            self.k[0] = self.k[6];
+            let [k0, .., k6] = &mut self.k;
+            std::mem::swap(k0, k6);
             self.k0_pending = false;
         }
         match self.control {
@@ -365,86 +440,118 @@ impl<const N: usize> Stepper<N> for Dp45Stepper<N> {
         self.t
     }
 
-    fn y(&self) -> &SVector<f64, N> {
+    fn y(&self) -> &OVector<f64, D> {
         &self.y
     }
 
-    fn interpolate<R: Rhs<N> + ?Sized>(
-        &mut self,
-        _rhs: &mut R,
-        t: f64,
-        _stats: &mut Stats,
-    ) -> SVector<f64, N> {
+    fn interpolate<F: Field<D>>(&mut self, _rhs: &mut F, t: f64, _stats: &mut Stats) -> OVector<f64, D> {
         ntrp45(t, self.t_old, self.h, &self.y_old, &self.k)
     }
 
-    fn segment<R: Rhs<N> + ?Sized>(&mut self, _rhs: &mut R, _stats: &mut Stats) -> Segment<N> {
-        Segment::Dp45 {
+    fn segment<F: Field<D>>(&mut self, _rhs: &mut F, _stats: &mut Stats) -> OSegment<D> {
+        OSegment::Dp45 {
             t0: self.t_old,
             h: self.h,
-            y0: self.y_old,
-            k: self.k,
+            y0: self.y_old.clone(),
+            k: self.k.clone(),
         }
     }
 }
 
-impl<const N: usize> Dp45Stepper<N> {
+impl<D: Dim> Dp45Stepper<D>
+where
+    DefaultAllocator: Allocator<D>,
+{
     /// One attempt from (t, y) with signed step `h`, `k[0] = f(t, y)`:
-    /// fills `k[1..7]`, returns `(t_new, h_purified, y_new, e^T k)`.
+    /// fills `k[1..7]`, `y_new` and `fe` $= e^\top k$, returns `(t_new, h_purified)`.
     ///
     /// The stages are written out with the tableau's entries at constant
     /// indices (so they fold to constants and the zeros vanish); the sums
-    /// run in MATLAB's order, `y + h .* (b_i1 .* f1 + b_i2 .* f2 + ...)`.
+    /// run in MATLAB's order, `y + h .* (b_i1 .* f1 + b_i2 .* f2 + ...)`,
+    /// component by component into the work vector `work[0]`.
     #[inline]
-    fn attempt<R: Rhs<N> + ?Sized>(
-        &mut self,
-        rhs: &mut R,
-        h: f64,
-        last: bool,
-        stats: &mut Stats,
-    ) -> (f64, f64, SVector<f64, N>, SVector<f64, N>) {
+    fn attempt<F: Field<D>>(&mut self, rhs: &mut F, h: f64, last: bool, stats: &mut Stats) -> (f64, f64) {
         const A: [[f64; 7]; 7] = DP.a;
         const C: [f64; 7] = DP.c;
         const B: [f64; 7] = DP.b;
         const E: [f64; 7] = DP.e;
         let t = self.t;
-        let y = self.y;
-        let k = &mut self.k;
-        k[1] = rhs.eval(t + h * C[1], &(y + (k[0] * A[1][0]) * h));
-        k[2] = rhs.eval(t + h * C[2], &(y + (k[0] * A[2][0] + k[1] * A[2][1]) * h));
-        k[3] = rhs.eval(
-            t + h * C[3],
-            &(y + (k[0] * A[3][0] + k[1] * A[3][1] + k[2] * A[3][2]) * h),
-        );
-        k[4] = rhs.eval(
-            t + h * C[4],
-            &(y + (k[0] * A[4][0] + k[1] * A[4][1] + k[2] * A[4][2] + k[3] * A[4][3]) * h),
-        );
-        k[5] = rhs.eval(
-            t + h * C[5],
-            &(y + (k[0] * A[5][0] + k[1] * A[5][1] + k[2] * A[5][2] + k[3] * A[5][3] + k[4] * A[5][4]) * h),
-        );
+        let n = self.y.len();
+        /// `$out[i] = $e` for every component `i`, with `$k[j]` the j-th stage's
+        /// slice (all cut to `n` so the indexing needs no checks).
+        macro_rules! fill {
+            ($out:expr, |$i:ident, $y:ident, $k:ident| $e:expr) => {{
+                let $y = &self.y.as_slice()[..n];
+                let ks = &self.k;
+                let $k: [&[f64]; 7] = std::array::from_fn(|j| &ks[j].as_slice()[..n]);
+                let out = &mut $out.as_mut_slice()[..n];
+                for $i in 0..n {
+                    out[$i] = $e;
+                }
+            }};
+        }
+        let yi = &mut self.work[0];
+        fill!(yi, |i, y, k| y[i] + (k[0][i] * A[1][0]) * h);
+        rhs.eval_into(t + h * C[1], &self.work[0], &mut self.k[1]);
+        let yi = &mut self.work[0];
+        fill!(yi, |i, y, k| y[i] + (k[0][i] * A[2][0] + k[1][i] * A[2][1]) * h);
+        rhs.eval_into(t + h * C[2], &self.work[0], &mut self.k[2]);
+        let yi = &mut self.work[0];
+        fill!(yi, |i, y, k| y[i]
+            + (k[0][i] * A[3][0] + k[1][i] * A[3][1] + k[2][i] * A[3][2]) * h);
+        rhs.eval_into(t + h * C[3], &self.work[0], &mut self.k[3]);
+        let yi = &mut self.work[0];
+        fill!(yi, |i, y, k| y[i]
+            + (k[0][i] * A[4][0]
+                + k[1][i] * A[4][1]
+                + k[2][i] * A[4][2]
+                + k[3][i] * A[4][3])
+                * h);
+        rhs.eval_into(t + h * C[4], &self.work[0], &mut self.k[4]);
+        let yi = &mut self.work[0];
+        fill!(yi, |i, y, k| y[i]
+            + (k[0][i] * A[5][0]
+                + k[1][i] * A[5][1]
+                + k[2][i] * A[5][2]
+                + k[3][i] * A[5][3]
+                + k[4][i] * A[5][4])
+                * h);
+        rhs.eval_into(t + h * C[5], &self.work[0], &mut self.k[5]);
         let t_new = if last { self.t_end } else { t + h };
         let h = t_new - t;
         // b_2 = 0 and b_7 = 0.
-        let y_new = y + (k[0] * B[0] + k[2] * B[2] + k[3] * B[3] + k[4] * B[4] + k[5] * B[5]) * h;
-        k[6] = rhs.eval(t_new, &y_new);
+        let y_new = &mut self.y_new;
+        fill!(y_new, |i, y, k| y[i]
+            + (k[0][i] * B[0]
+                + k[2][i] * B[2]
+                + k[3][i] * B[3]
+                + k[4][i] * B[4]
+                + k[5][i] * B[5])
+                * h);
+        rhs.eval_into(t_new, &self.y_new, &mut self.k[6]);
         stats.rhs_evals += 6;
         // e_2 = 0.
-        let fe = k[0] * E[0] + k[2] * E[2] + k[3] * E[3] + k[4] * E[4] + k[5] * E[5] + k[6] * E[6];
-        (t_new, h, y_new, fe)
+        let fe = &mut self.fe;
+        fill!(fe, |i, _y, k| k[0][i] * E[0]
+            + k[2][i] * E[2]
+            + k[3][i] * E[3]
+            + k[4][i] * E[4]
+            + k[5][i] * E[5]
+            + k[6][i] * E[6]);
+        (t_new, h)
     }
 
-    fn accept(&mut self, t_new: f64, h: f64, y_new: SVector<f64, N>, stats: &mut Stats) {
+    /// Accept the attempt in `y_new` (its buffers trade places; nothing is copied).
+    fn accept(&mut self, t_new: f64, h: f64, stats: &mut Stats) {
         stats.steps += 1;
         self.t_old = self.t;
-        self.y_old = self.y;
+        std::mem::swap(&mut self.y_old, &mut self.y);
+        std::mem::swap(&mut self.y, &mut self.y_new);
         self.h = h;
         self.t = t_new;
-        self.y = y_new;
     }
 
-    fn step_matlab<R: Rhs<N> + ?Sized>(&mut self, rhs: &mut R, stats: &mut Stats) -> Result<bool, OdeError> {
+    fn step_matlab<F: Field<D>>(&mut self, rhs: &mut F, stats: &mut Stats) -> Result<bool, OdeError> {
         let rtol = self.rtol[0];
         let pow = 0.2;
         let t = self.t;
@@ -461,10 +568,19 @@ impl<const N: usize> Dp45Stepper<N> {
         let mut nofailed = true;
         loop {
             check_attempts(stats, self.max_steps, t)?;
-            let (t_new, hp, y_new, fe) = self.attempt(rhs, h, done, stats);
-            let w = self.y.abs().sup(&y_new.abs()).sup(&self.threshold);
-            let err = self.absh * fe.component_div(&w).amax();
-            let nonfinite = !err.is_finite() || !is_finite(&y_new) || !is_finite(&self.k[6]);
+            let (t_new, hp) = self.attempt(rhs, h, done, stats);
+            // err = absh * max_i |fe_i| / max(|y_i|, |y_new,i|, threshold_i)
+            let r = &mut self.work[1];
+            for (((o, f), (yv, yn)), th) in r
+                .iter_mut()
+                .zip(self.fe.iter())
+                .zip(self.y.iter().zip(self.y_new.iter()))
+                .zip(self.threshold.iter())
+            {
+                *o = f / yv.abs().max(yn.abs()).max(*th);
+            }
+            let err = self.absh * r.amax();
+            let nonfinite = !err.is_finite() || !is_finite(&self.y_new) || !is_finite(&self.k[6]);
             if nonfinite || err > rtol {
                 stats.rejected += 1;
                 if self.absh <= hmin {
@@ -485,7 +601,7 @@ impl<const N: usize> Dp45Stepper<N> {
                 done = false;
                 continue;
             }
-            self.accept(t_new, hp, y_new, stats);
+            self.accept(t_new, hp, stats);
             if nofailed {
                 let temp = 1.25 * (err / rtol).powf(pow);
                 if temp > 0.2 {
@@ -499,11 +615,7 @@ impl<const N: usize> Dp45Stepper<N> {
         }
     }
 
-    fn step_standard<R: Rhs<N> + ?Sized>(
-        &mut self,
-        rhs: &mut R,
-        stats: &mut Stats,
-    ) -> Result<bool, OdeError> {
+    fn step_standard<F: Field<D>>(&mut self, rhs: &mut F, stats: &mut Stats) -> Result<bool, OdeError> {
         let t = self.t;
         let hmin = 16.0 * eps(t);
         let mut rejected = false;
@@ -523,10 +635,19 @@ impl<const N: usize> Dp45Stepper<N> {
             if done {
                 h = self.t_end - t;
             }
-            let (t_new, hp, y_new, fe) = self.attempt(rhs, h, done, stats);
-            let sc = self.atol + self.rtol.component_mul(&self.y.abs().sup(&y_new.abs()));
-            let err = ((fe * hp).component_div(&sc).norm_squared() / N as f64).sqrt();
-            let nonfinite = !err.is_finite() || !is_finite(&y_new) || !is_finite(&self.k[6]);
+            let (t_new, hp) = self.attempt(rhs, h, done, stats);
+            // err = sqrt(sum_i (h fe_i / sc_i)^2 / n), sc = atol + rtol max(|y|, |y_new|)
+            let r = &mut self.work[1];
+            for (((o, f), (yv, yn)), (a, rt)) in r
+                .iter_mut()
+                .zip(self.fe.iter())
+                .zip(self.y.iter().zip(self.y_new.iter()))
+                .zip(self.atol.iter().zip(self.rtol.iter()))
+            {
+                *o = (f * hp) / (a + rt * yv.abs().max(yn.abs()));
+            }
+            let err = (norm_sq(r) / r.len() as f64).sqrt();
+            let nonfinite = !err.is_finite() || !is_finite(&self.y_new) || !is_finite(&self.k[6]);
             let fac11 = err.powf(0.2 - BETA * 0.75);
             if !nonfinite && err <= 1.0 {
                 let fac = (fac11 / self.facold.powf(BETA) / SAFE).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
@@ -535,7 +656,7 @@ impl<const N: usize> Dp45Stepper<N> {
                     absh_new = absh_new.min(hp.abs());
                 }
                 self.facold = err.max(1e-4);
-                self.accept(t_new, hp, y_new, stats);
+                self.accept(t_new, hp, stats);
                 self.absh = absh_new;
                 self.k0_pending = true;
                 return Ok(done);

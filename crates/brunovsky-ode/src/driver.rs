@@ -1,23 +1,35 @@
 //! The loop shared by all integrators: validation, intervals between
 //! breakpoints, output at steps or requested times, dense output and the
 //! termination predicate. Each method supplies a [`Stepper`].
+//!
+//! Everything here is generic over the state's dimension type `D`
+//! (`Const<N>` for the fixed-size API, `Dyn` for the run-time one): the
+//! steppers keep their stages and work vectors in buffers sized once per
+//! solve and update them in place, element by element, in the order the
+//! fixed-size expressions `y + (k_1 a_1 + k_2 a_2) h` evaluate, so both
+//! dimension types give bit-identical results and a step allocates nothing.
 
-use nalgebra::SVector;
+use nalgebra::allocator::Allocator;
+use nalgebra::{Const, DefaultAllocator, Dim, OVector};
 
-use crate::solution::{DenseOutput, Segment, Solution, Stats, Status};
-use crate::span::{Output, Span};
-use crate::{OdeError, Rhs};
+use crate::OdeError;
+use crate::rhs::Field;
+use crate::solution::{ODenseOutput, OSegment, OSolution, Stats, Status};
+use crate::span::{OSpan, Output};
 
 /// One method's stepping machinery over one interval.
-pub(crate) trait Stepper<const N: usize> {
+pub(crate) trait Stepper<D: Dim>
+where
+    DefaultAllocator: Allocator<D>,
+{
     /// Start a fresh integration at `(t, y)` towards `t_end`. `hint` is the
     /// distance from `t` to the first requested output (MATLAB's `htspan`),
     /// or to `t_end`.
-    fn begin<R: Rhs<N> + ?Sized>(
+    fn begin<F: Field<D>>(
         &mut self,
-        rhs: &mut R,
+        rhs: &mut F,
         t: f64,
-        y: &SVector<f64, N>,
+        y: &OVector<f64, D>,
         t_end: f64,
         hint: f64,
         stats: &mut Stats,
@@ -25,19 +37,43 @@ pub(crate) trait Stepper<const N: usize> {
 
     /// Take one accepted step. Returns `true` when `t_end` has been reached
     /// (then `t()` equals `t_end` exactly).
-    fn step<R: Rhs<N> + ?Sized>(&mut self, rhs: &mut R, stats: &mut Stats) -> Result<bool, OdeError>;
+    fn step<F: Field<D>>(&mut self, rhs: &mut F, stats: &mut Stats) -> Result<bool, OdeError>;
 
     /// Time at the end of the last accepted step.
     fn t(&self) -> f64;
 
     /// State at the end of the last accepted step.
-    fn y(&self) -> &SVector<f64, N>;
+    fn y(&self) -> &OVector<f64, D>;
 
     /// Interpolate inside the last accepted step.
-    fn interpolate<R: Rhs<N> + ?Sized>(&mut self, rhs: &mut R, t: f64, stats: &mut Stats) -> SVector<f64, N>;
+    fn interpolate<F: Field<D>>(&mut self, rhs: &mut F, t: f64, stats: &mut Stats) -> OVector<f64, D>;
 
     /// The interpolant of the last accepted step.
-    fn segment<R: Rhs<N> + ?Sized>(&mut self, rhs: &mut R, stats: &mut Stats) -> Segment<N>;
+    fn segment<F: Field<D>>(&mut self, rhs: &mut F, stats: &mut Stats) -> OSegment<D>;
+}
+
+/// A zero vector of dimension `dim`.
+#[inline]
+pub(crate) fn zeros<D: Dim>(dim: D) -> OVector<f64, D>
+where
+    DefaultAllocator: Allocator<D>,
+{
+    OVector::zeros_generic(dim, Const::<1>)
+}
+
+/// $\|v\|_2^2$ exactly as nalgebra computes it for the fixed-size vector of
+/// the same length (its dot product sums lengths 2 to 4 in a special order).
+#[inline]
+pub(crate) fn norm_sq<D: Dim>(v: &OVector<f64, D>) -> f64
+where
+    DefaultAllocator: Allocator<D>,
+{
+    match v.len() {
+        2 => v.fixed_rows::<2>(0).norm_squared(),
+        3 => v.fixed_rows::<3>(0).norm_squared(),
+        4 => v.fixed_rows::<4>(0).norm_squared(),
+        _ => v.norm_squared(),
+    }
 }
 
 /// MATLAB's `eps(x)`: the distance from `|x|` to the next larger double.
@@ -79,11 +115,17 @@ pub(crate) fn check_attempts(stats: &Stats, max_steps: usize, t: f64) -> Result<
     }
 }
 
-pub(crate) fn is_finite<const N: usize>(v: &SVector<f64, N>) -> bool {
+pub(crate) fn is_finite<D: Dim>(v: &OVector<f64, D>) -> bool
+where
+    DefaultAllocator: Allocator<D>,
+{
     v.iter().all(|x| x.is_finite())
 }
 
-fn validate<const N: usize>(span: &Span<'_, N>, y0: &SVector<f64, N>) -> Result<(), OdeError> {
+fn validate<D: Dim>(span: &OSpan<'_, D>, y0: &OVector<f64, D>) -> Result<(), OdeError>
+where
+    DefaultAllocator: Allocator<D>,
+{
     let (t0, t_end) = (span.t0, span.t_end);
     if span.from_tspan
         && let Output::Times(ts) = span.output
@@ -132,15 +174,18 @@ fn validate<const N: usize>(span: &Span<'_, N>, y0: &SVector<f64, N>) -> Result<
 }
 
 /// Run `stepper` over `span`.
-pub(crate) fn drive<const N: usize, St: Stepper<N>, R: Rhs<N> + ?Sized>(
+pub(crate) fn drive<D: Dim, St: Stepper<D>, F: Field<D>>(
     stepper: &mut St,
-    rhs: &mut R,
-    y0: &SVector<f64, N>,
-    span: Span<'_, N>,
+    rhs: &mut F,
+    y0: &OVector<f64, D>,
+    span: OSpan<'_, D>,
     dense: bool,
-) -> Result<Solution<N>, OdeError> {
+) -> Result<OSolution<D>, OdeError>
+where
+    DefaultAllocator: Allocator<D>,
+{
     validate(&span, y0)?;
-    let Span {
+    let OSpan {
         t0,
         t_end,
         output,
@@ -157,14 +202,14 @@ pub(crate) fn drive<const N: usize, St: Stepper<N>, R: Rhs<N> + ?Sized>(
     match output {
         Output::Steps => {
             t_out.push(t0);
-            y_out.push(*y0);
+            y_out.push(y0.clone());
         }
         Output::Times(ts) => {
             t_out.reserve(ts.len());
             y_out.reserve(ts.len());
             if ts.first() == Some(&t0) {
                 t_out.push(t0);
-                y_out.push(*y0);
+                y_out.push(y0.clone());
                 next = 1;
             }
         }
@@ -172,7 +217,7 @@ pub(crate) fn drive<const N: usize, St: Stepper<N>, R: Rhs<N> + ?Sized>(
     let mut segments = Vec::new();
     let mut status = Status::Completed;
     let mut t = t0;
-    let mut y = *y0;
+    let mut y = y0.clone();
 
     'intervals: for k in 0..=breakpoints.len() {
         let tb = breakpoints.get(k).copied().unwrap_or(t_end);
@@ -192,12 +237,12 @@ pub(crate) fn drive<const N: usize, St: Stepper<N>, R: Rhs<N> + ?Sized>(
             match output {
                 Output::Steps => {
                     t_out.push(tn);
-                    y_out.push(*stepper.y());
+                    y_out.push(stepper.y().clone());
                 }
                 Output::Times(ts) => {
                     while next < ts.len() && dir * (ts[next] - tn) <= 0.0 {
                         let v = if ts[next] == tn {
-                            *stepper.y()
+                            stepper.y().clone()
                         } else {
                             stepper.interpolate(rhs, ts[next], &mut stats)
                         };
@@ -215,7 +260,7 @@ pub(crate) fn drive<const N: usize, St: Stepper<N>, R: Rhs<N> + ?Sized>(
             {
                 if t_out.last() != Some(&tn) {
                     t_out.push(tn);
-                    y_out.push(*stepper.y());
+                    y_out.push(stepper.y().clone());
                 }
                 status = Status::Terminated { t: tn };
                 break 'intervals;
@@ -225,49 +270,81 @@ pub(crate) fn drive<const N: usize, St: Stepper<N>, R: Rhs<N> + ?Sized>(
             }
         }
         t = tb;
-        y = *stepper.y();
+        y.copy_from(stepper.y());
     }
-    Ok(Solution {
+    Ok(OSolution {
         t: t_out,
         y: y_out,
         stats,
         status,
         dense: if dense {
-            Some(DenseOutput { segments })
+            Some(ODenseOutput { segments })
         } else {
             None
         },
     })
 }
 
-/// Compute stages `from..to` of an explicit Runge–Kutta step:
-/// $k_i = f(t + c_i h, y + h \sum_{j<i} a_{ij} k_j)$.
+/// Compute stages `range` of an explicit Runge–Kutta step:
+/// $k_i = f(t + c_i h, y + h \sum_{j<i} a_{ij} k_j)$, with the stage points in
+/// `yi` and the sums in `acc` (work buffers of the state's dimension).
 #[inline]
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn stages<const S: usize, const N: usize, R: Rhs<N> + ?Sized>(
+pub(crate) fn stages<const S: usize, D: Dim, F: Field<D>>(
     a: &[[f64; S]; S],
     c: &[f64; S],
-    rhs: &mut R,
+    rhs: &mut F,
     t: f64,
-    y: &SVector<f64, N>,
+    y: &OVector<f64, D>,
     h: f64,
-    k: &mut [SVector<f64, N>],
+    k: &mut [OVector<f64, D>],
+    yi: &mut OVector<f64, D>,
+    acc: &mut OVector<f64, D>,
     range: std::ops::Range<usize>,
-) {
+) where
+    DefaultAllocator: Allocator<D>,
+{
     for i in range {
-        let yi = y + combine(&a[i][..i], &k[..i]) * h;
-        k[i] = rhs.eval(t + c[i] * h, &yi);
+        combine_into(acc, &a[i][..i], &k[..i]);
+        step_point(yi, y, acc, h);
+        rhs.eval_into(t + c[i] * h, yi, &mut k[i]);
     }
 }
 
-/// $\sum_j w_j k_j$, skipping zero weights.
+/// `acc` $= \sum_j w_j k_j$, skipping zero weights (the sum starts from zero,
+/// component by component, in the order of `j`).
 #[inline]
-pub(crate) fn combine<const N: usize>(w: &[f64], k: &[SVector<f64, N>]) -> SVector<f64, N> {
-    let mut acc = SVector::<f64, N>::zeros();
+pub(crate) fn combine_into<D: Dim>(acc: &mut OVector<f64, D>, w: &[f64], k: &[OVector<f64, D>])
+where
+    DefaultAllocator: Allocator<D>,
+{
+    acc.fill(0.0);
+    let acc = acc.as_mut_slice();
     for (wj, kj) in w.iter().zip(k) {
         if *wj != 0.0 {
-            acc += kj * *wj;
+            for (a, x) in acc.iter_mut().zip(kj.as_slice()) {
+                *a += x * *wj;
+            }
         }
     }
-    acc
+}
+
+/// `out` $= y + \mathrm{acc}\, h$, component by component.
+#[inline]
+pub(crate) fn step_point<D: Dim>(
+    out: &mut OVector<f64, D>,
+    y: &OVector<f64, D>,
+    acc: &OVector<f64, D>,
+    h: f64,
+) where
+    DefaultAllocator: Allocator<D>,
+{
+    for ((o, yv), a) in out
+        .as_mut_slice()
+        .iter_mut()
+        .zip(y.as_slice())
+        .zip(acc.as_slice())
+    {
+        *o = yv + a * h;
+    }
 }

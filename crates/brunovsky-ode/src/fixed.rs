@@ -1,11 +1,16 @@
 //! Fixed-step explicit Runge–Kutta methods.
 
-use nalgebra::SVector;
+use nalgebra::allocator::Allocator;
+use nalgebra::{DVector, DefaultAllocator, Dim, OVector, SVector};
 
-use crate::driver::{Stepper, check_attempts, check_step, combine, drive, is_finite, stages};
-use crate::solution::{Segment, Stats};
+use crate::driver::{
+    Stepper, check_attempts, check_step, combine_into, drive, is_finite, stages, step_point, zeros,
+};
+use crate::rhs::{DynField, Field, FixedField};
+use crate::solution::{OSegment, OSolution, Stats};
+use crate::span::OSpan;
 use crate::tableau::{DORMAND_PRINCE_45, RK4, Tableau};
-use crate::{Integrator, OdeError, Rhs, Solution, Span};
+use crate::{DSolution, DSpan, DynRhs, Integrator, OdeError, Rhs, Solution, Span};
 
 /// Default limit on steps for the fixed-step methods.
 pub const DEFAULT_MAX_STEPS_FIXED: usize = 100_000_000;
@@ -113,6 +118,17 @@ impl Rk4 {
     }
 }
 
+impl Rk4 {
+    fn as_fixed_step(&self) -> FixedStep<4> {
+        FixedStep {
+            tableau: RK4,
+            dt: self.dt,
+            max_steps: self.max_steps,
+            dense: self.dense,
+        }
+    }
+}
+
 impl Integrator for Rk4 {
     fn integrate<const N: usize, R: Rhs<N> + ?Sized>(
         &self,
@@ -120,13 +136,16 @@ impl Integrator for Rk4 {
         y0: &SVector<f64, N>,
         span: Span<'_, N>,
     ) -> Result<Solution<N>, OdeError> {
-        FixedStep {
-            tableau: RK4,
-            dt: self.dt,
-            max_steps: self.max_steps,
-            dense: self.dense,
-        }
-        .integrate(rhs, y0, span)
+        self.as_fixed_step().run(&mut FixedField(rhs), y0, span)
+    }
+
+    fn integrate_dyn<R: DynRhs + ?Sized>(
+        &self,
+        rhs: &mut R,
+        y0: &DVector<f64>,
+        span: DSpan<'_>,
+    ) -> Result<DSolution, OdeError> {
+        self.as_fixed_step().run(&mut DynField(rhs), y0, span)
     }
 }
 
@@ -145,11 +164,36 @@ impl<const S: usize> Integrator for FixedStep<S> {
         y0: &SVector<f64, N>,
         span: Span<'_, N>,
     ) -> Result<Solution<N>, OdeError> {
+        self.run(&mut FixedField(rhs), y0, span)
+    }
+
+    fn integrate_dyn<R: DynRhs + ?Sized>(
+        &self,
+        rhs: &mut R,
+        y0: &DVector<f64>,
+        span: DSpan<'_>,
+    ) -> Result<DSolution, OdeError> {
+        self.run(&mut DynField(rhs), y0, span)
+    }
+}
+
+impl<const S: usize> FixedStep<S> {
+    /// The integration for either dimension type (stage buffers sized once here).
+    fn run<D: Dim, F: Field<D>>(
+        &self,
+        rhs: &mut F,
+        y0: &OVector<f64, D>,
+        span: OSpan<'_, D>,
+    ) -> Result<OSolution<D>, OdeError>
+    where
+        DefaultAllocator: Allocator<D>,
+    {
         let dt = check_step("dt", self.dt)?;
         if self.max_steps == 0 {
             return Err(OdeError::ZeroMaxSteps);
         }
-        let mut st = FixedStepper::<S, N> {
+        let dim = y0.shape_generic().0;
+        let mut st = FixedStepper::<S, D> {
             tab: &self.tableau,
             dt,
             max_steps: self.max_steps,
@@ -158,18 +202,25 @@ impl<const S: usize> Integrator for FixedStep<S> {
             dir: 1.0,
             k_index: 0,
             t: 0.0,
-            y: SVector::zeros(),
-            f: SVector::zeros(),
+            y: zeros(dim),
+            f: zeros(dim),
             t_old: 0.0,
-            y_old: SVector::zeros(),
-            f_old: SVector::zeros(),
-            k: [SVector::zeros(); S],
+            y_old: zeros(dim),
+            f_old: zeros(dim),
+            y_new: zeros(dim),
+            f_new: zeros(dim),
+            yi: zeros(dim),
+            acc: zeros(dim),
+            k: std::array::from_fn(|_| zeros(dim)),
         };
         drive(&mut st, rhs, y0, span, self.dense)
     }
 }
 
-struct FixedStepper<'a, const S: usize, const N: usize> {
+struct FixedStepper<'a, const S: usize, D: Dim>
+where
+    DefaultAllocator: Allocator<D>,
+{
     tab: &'a Tableau<S>,
     dt: f64,
     max_steps: usize,
@@ -178,20 +229,28 @@ struct FixedStepper<'a, const S: usize, const N: usize> {
     dir: f64,
     k_index: u64,
     t: f64,
-    y: SVector<f64, N>,
-    f: SVector<f64, N>,
+    y: OVector<f64, D>,
+    f: OVector<f64, D>,
     t_old: f64,
-    y_old: SVector<f64, N>,
-    f_old: SVector<f64, N>,
-    k: [SVector<f64, N>; S],
+    y_old: OVector<f64, D>,
+    f_old: OVector<f64, D>,
+    /// Work: the attempt's end state and slope, a stage point, a stage sum.
+    y_new: OVector<f64, D>,
+    f_new: OVector<f64, D>,
+    yi: OVector<f64, D>,
+    acc: OVector<f64, D>,
+    k: [OVector<f64, D>; S],
 }
 
-impl<const S: usize, const N: usize> Stepper<N> for FixedStepper<'_, S, N> {
-    fn begin<R: Rhs<N> + ?Sized>(
+impl<const S: usize, D: Dim> Stepper<D> for FixedStepper<'_, S, D>
+where
+    DefaultAllocator: Allocator<D>,
+{
+    fn begin<F: Field<D>>(
         &mut self,
-        rhs: &mut R,
+        rhs: &mut F,
         t: f64,
-        y: &SVector<f64, N>,
+        y: &OVector<f64, D>,
         t_end: f64,
         _hint: f64,
         stats: &mut Stats,
@@ -201,8 +260,8 @@ impl<const S: usize, const N: usize> Stepper<N> for FixedStepper<'_, S, N> {
         self.dir = (t_end - t).signum();
         self.k_index = 0;
         self.t = t;
-        self.y = *y;
-        self.f = rhs.eval(t, y);
+        self.y.copy_from(y);
+        rhs.eval_into(t, y, &mut self.f);
         stats.rhs_evals += 1;
         if !is_finite(&self.f) {
             return Err(OdeError::NonFinite { t });
@@ -210,7 +269,7 @@ impl<const S: usize, const N: usize> Stepper<N> for FixedStepper<'_, S, N> {
         Ok(())
     }
 
-    fn step<R: Rhs<N> + ?Sized>(&mut self, rhs: &mut R, stats: &mut Stats) -> Result<bool, OdeError> {
+    fn step<F: Field<D>>(&mut self, rhs: &mut F, stats: &mut Stats) -> Result<bool, OdeError> {
         check_attempts(stats, self.max_steps, self.t)?;
         self.k_index += 1;
         let mut t_new = self.a + self.dir * self.dt * self.k_index as f64;
@@ -220,30 +279,50 @@ impl<const S: usize, const N: usize> Stepper<N> for FixedStepper<'_, S, N> {
         }
         let h = t_new - self.t;
         let tab = self.tab;
-        self.k[0] = self.f;
-        let (y_new, f_new) = if tab.fsal {
-            stages(&tab.a, &tab.c, rhs, self.t, &self.y, h, &mut self.k, 1..S - 1);
-            let y_new = self.y + combine(&tab.a[S - 1][..S - 1], &self.k[..S - 1]) * h;
-            let f_new = rhs.eval(t_new, &y_new);
+        self.k[0].copy_from(&self.f);
+        if tab.fsal {
+            stages(
+                &tab.a,
+                &tab.c,
+                rhs,
+                self.t,
+                &self.y,
+                h,
+                &mut self.k,
+                &mut self.yi,
+                &mut self.acc,
+                1..S - 1,
+            );
+            combine_into(&mut self.acc, &tab.a[S - 1][..S - 1], &self.k[..S - 1]);
             stats.rhs_evals += S - 1;
-            (y_new, f_new)
         } else {
-            stages(&tab.a, &tab.c, rhs, self.t, &self.y, h, &mut self.k, 1..S);
-            let y_new = self.y + combine(&tab.b, &self.k) * h;
-            let f_new = rhs.eval(t_new, &y_new);
+            stages(
+                &tab.a,
+                &tab.c,
+                rhs,
+                self.t,
+                &self.y,
+                h,
+                &mut self.k,
+                &mut self.yi,
+                &mut self.acc,
+                1..S,
+            );
+            combine_into(&mut self.acc, &tab.b, &self.k);
             stats.rhs_evals += S;
-            (y_new, f_new)
-        };
-        if !is_finite(&y_new) || !is_finite(&f_new) {
+        }
+        step_point(&mut self.y_new, &self.y, &self.acc, h);
+        rhs.eval_into(t_new, &self.y_new, &mut self.f_new);
+        if !is_finite(&self.y_new) || !is_finite(&self.f_new) {
             return Err(OdeError::NonFinite { t: self.t });
         }
         stats.steps += 1;
         self.t_old = self.t;
-        self.y_old = self.y;
-        self.f_old = self.f;
+        std::mem::swap(&mut self.y_old, &mut self.y);
+        std::mem::swap(&mut self.y, &mut self.y_new);
+        std::mem::swap(&mut self.f_old, &mut self.f);
+        std::mem::swap(&mut self.f, &mut self.f_new);
         self.t = t_new;
-        self.y = y_new;
-        self.f = f_new;
         Ok(reached)
     }
 
@@ -251,22 +330,22 @@ impl<const S: usize, const N: usize> Stepper<N> for FixedStepper<'_, S, N> {
         self.t
     }
 
-    fn y(&self) -> &SVector<f64, N> {
+    fn y(&self) -> &OVector<f64, D> {
         &self.y
     }
 
-    fn interpolate<R: Rhs<N> + ?Sized>(&mut self, rhs: &mut R, t: f64, stats: &mut Stats) -> SVector<f64, N> {
+    fn interpolate<F: Field<D>>(&mut self, rhs: &mut F, t: f64, stats: &mut Stats) -> OVector<f64, D> {
         self.segment(rhs, stats).eval(t)
     }
 
-    fn segment<R: Rhs<N> + ?Sized>(&mut self, _rhs: &mut R, _stats: &mut Stats) -> Segment<N> {
-        Segment::Hermite {
+    fn segment<F: Field<D>>(&mut self, _rhs: &mut F, _stats: &mut Stats) -> OSegment<D> {
+        OSegment::Hermite {
             t0: self.t_old,
             h: self.t - self.t_old,
-            y0: self.y_old,
-            y1: self.y,
-            f0: self.f_old,
-            f1: self.f,
+            y0: self.y_old.clone(),
+            y1: self.y.clone(),
+            f0: self.f_old.clone(),
+            f1: self.f.clone(),
         }
     }
 }

@@ -18,6 +18,17 @@
 //! [`Solution`] with output rows, [`Stats`] and optional [`DenseOutput`].
 //! Failures are [`OdeError`] values, never panics.
 //!
+//! ## Run-time dimensions
+//! A state whose dimension is read from a file goes through the same
+//! integrators as a [`nalgebra::DVector<f64>`]: [`Integrator::integrate_dyn`]
+//! with a [`DynRhs`] (any closure `FnMut(f64, &DVector<f64>, &mut DVector<f64>)`
+//! that writes $f(t, y)$ in place) and a [`DSpan`], returning a [`DSolution`].
+//! As nalgebra does with `Const<N>` and `Dyn`, the stepping code is written once
+//! over the dimension type ([`OSolution<D>`], [`OSpan<D>`], [`OSegment<D>`]; the
+//! fixed-size names are aliases), so a fixed-size and a run-time-sized solve of
+//! the same problem give bit-identical results, and the run-time one allocates
+//! its stage buffers once per solve, nothing per step.
+//!
 //! # Examples
 //! ```
 //! use brunovsky_ode::{DormandPrince45, Integrator, colon};
@@ -60,8 +71,11 @@ pub use error::OdeError;
 pub use fixed::{DEFAULT_MAX_STEPS_FIXED, FixedStep, Rk4};
 pub use grid::{decimal_colon, decimal_linspace};
 pub use integrator::Integrator;
-pub use rhs::Rhs;
-pub use solution::{DenseOutput, Segment, Solution, Stats, Status};
-pub use span::{Output, Span, Terminate};
+pub use rhs::{DynRhs, Rhs};
+pub use solution::{
+    DDenseOutput, DSegment, DSolution, DenseOutput, ODenseOutput, OSegment, OSolution, Segment, Solution,
+    Stats, Status,
+};
+pub use span::{DSpan, DTerminate, OSpan, OTerminate, Output, Span, Terminate};
 pub use tableau::Tableau;
 pub use tol::Tolerance;

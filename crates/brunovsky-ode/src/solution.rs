@@ -1,6 +1,7 @@
 //! What an integration returns: output rows, statistics, dense output.
 
-use nalgebra::SVector;
+use nalgebra::allocator::Allocator;
+use nalgebra::{Const, DefaultAllocator, Dim, Dyn, OVector};
 
 use crate::tableau::DORMAND_PRINCE_45_DENSE;
 
@@ -31,21 +32,36 @@ pub enum Status {
 
 /// The result of an integration: output rows `(t[i], y[i])`, statistics,
 /// and (when requested) the dense output over every accepted step.
+///
+/// `D` is the state's dimension type: [`Solution`] (`Const<N>`) from the
+/// fixed-size API, [`DSolution`] (`Dyn`) from [`crate::Integrator::integrate_dyn`].
 #[derive(Debug, Clone, PartialEq)]
-pub struct Solution<const N: usize> {
+pub struct OSolution<D: Dim>
+where
+    DefaultAllocator: Allocator<D>,
+{
     /// Output times.
     pub t: Vec<f64>,
     /// States at the output times: `y[i]` approximates $y(t_i)$.
-    pub y: Vec<SVector<f64, N>>,
+    pub y: Vec<OVector<f64, D>>,
     /// Work counters.
     pub stats: Stats,
     /// Completed, or stopped by the termination predicate.
     pub status: Status,
     /// The continuous solution, if the integrator was asked to keep it.
-    pub dense: Option<DenseOutput<N>>,
+    pub dense: Option<ODenseOutput<D>>,
 }
 
-impl<const N: usize> Solution<N> {
+/// The result of a fixed-size integration, $y \in \mathbb{R}^N$.
+pub type Solution<const N: usize> = OSolution<Const<N>>;
+
+/// The result of a run-time-sized integration.
+pub type DSolution = OSolution<Dyn>;
+
+impl<D: Dim> OSolution<D>
+where
+    DefaultAllocator: Allocator<D>,
+{
     /// Number of output rows.
     pub fn len(&self) -> usize {
         self.t.len()
@@ -57,30 +73,36 @@ impl<const N: usize> Solution<N> {
     }
 
     /// The last output row `(t, y)`.
-    pub fn last(&self) -> Option<(f64, &SVector<f64, N>)> {
+    pub fn last(&self) -> Option<(f64, &OVector<f64, D>)> {
         Some((*self.t.last()?, self.y.last()?))
     }
 
     /// The output values of component `i`, one per row.
     ///
     /// # Panics
-    /// If `i >= N`.
+    /// If `i` is not below the state dimension.
     #[track_caller]
     pub fn component(&self, i: usize) -> impl Iterator<Item = f64> + '_ {
-        assert!(i < N, "component {i} out of range for a state of dimension {N}");
+        if let Some(n) = self.y.first().map(|y| y.len()) {
+            assert!(i < n, "component {i} out of range for a state of dimension {n}");
+        }
         self.y.iter().map(move |y| y[i])
     }
 
     /// Evaluate the dense output at `t`; `None` without dense output or for
     /// `t` outside the integrated span.
-    pub fn at(&self, t: f64) -> Option<SVector<f64, N>> {
+    pub fn at(&self, t: f64) -> Option<OVector<f64, D>> {
         self.dense.as_ref()?.eval(t)
     }
 }
 
-/// The interpolant over one accepted step from `t0` to `t0 + h`.
+/// The interpolant over one accepted step from `t0` to `t0 + h`, on a state
+/// of dimension `D` ([`Segment`] for `Const<N>`, [`DSegment`] for `Dyn`).
 #[derive(Debug, Clone, PartialEq)]
-pub enum Segment<const N: usize> {
+pub enum OSegment<D: Dim>
+where
+    DefaultAllocator: Allocator<D>,
+{
     /// Dormand–Prince 5(4) continuous extension (MATLAB's `ntrp45`):
     /// $y_0 + h \sum_i k_i \sum_p BI_{ip} s^p$.
     Dp45 {
@@ -89,9 +111,9 @@ pub enum Segment<const N: usize> {
         /// Signed step size.
         h: f64,
         /// State at the step start.
-        y0: SVector<f64, N>,
+        y0: OVector<f64, D>,
         /// The seven stages $k_1 \dots k_7$.
-        k: [SVector<f64, N>; 7],
+        k: [OVector<f64, D>; 7],
     },
     /// DOP853's 7th-order interpolant with coefficients $F_0 \dots F_6$
     /// (see [`crate::tableau::Dop853Dense`]).
@@ -101,9 +123,9 @@ pub enum Segment<const N: usize> {
         /// Signed step size.
         h: f64,
         /// State at the step start.
-        y0: SVector<f64, N>,
+        y0: OVector<f64, D>,
         /// Interpolation coefficients.
-        f: [SVector<f64, N>; 7],
+        f: [OVector<f64, D>; 7],
     },
     /// Cubic Hermite interpolation from the end values and slopes (fixed-step
     /// methods): third order, exact at both ends.
@@ -113,34 +135,43 @@ pub enum Segment<const N: usize> {
         /// Signed step size.
         h: f64,
         /// State at the step start.
-        y0: SVector<f64, N>,
+        y0: OVector<f64, D>,
         /// State at the step end.
-        y1: SVector<f64, N>,
+        y1: OVector<f64, D>,
         /// $f(t_0, y_0)$.
-        f0: SVector<f64, N>,
+        f0: OVector<f64, D>,
         /// $f(t_0 + h, y_1)$.
-        f1: SVector<f64, N>,
+        f1: OVector<f64, D>,
     },
 }
 
-impl<const N: usize> Segment<N> {
+/// The interpolant over one accepted step of a fixed-size integration.
+pub type Segment<const N: usize> = OSegment<Const<N>>;
+
+/// The interpolant over one accepted step of a run-time-sized integration.
+pub type DSegment = OSegment<Dyn>;
+
+impl<D: Dim> OSegment<D>
+where
+    DefaultAllocator: Allocator<D>,
+{
     /// Start time and signed step of the segment.
     pub fn span(&self) -> (f64, f64) {
         match self {
-            Segment::Dp45 { t0, h, .. } | Segment::Dop853 { t0, h, .. } | Segment::Hermite { t0, h, .. } => {
-                (*t0, *h)
-            }
+            OSegment::Dp45 { t0, h, .. }
+            | OSegment::Dop853 { t0, h, .. }
+            | OSegment::Hermite { t0, h, .. } => (*t0, *h),
         }
     }
 
     /// Evaluate the interpolant at `t` (meant for `t` inside the step; it
     /// extrapolates polynomially outside).
-    pub fn eval(&self, t: f64) -> SVector<f64, N> {
+    pub fn eval(&self, t: f64) -> OVector<f64, D> {
         match self {
-            Segment::Dp45 { t0, h, y0, k } => ntrp45(t, *t0, *h, y0, k),
-            Segment::Dop853 { t0, h, y0, f } => {
+            OSegment::Dp45 { t0, h, y0, k } => ntrp45(t, *t0, *h, y0, k),
+            OSegment::Dop853 { t0, h, y0, f } => {
                 let s = (t - t0) / h;
-                let mut y = SVector::<f64, N>::zeros();
+                let mut y = OVector::<f64, D>::zeros_generic(y0.shape_generic().0, Const::<1>);
                 for (i, fi) in f.iter().rev().enumerate() {
                     y += fi;
                     if i % 2 == 0 {
@@ -151,7 +182,7 @@ impl<const N: usize> Segment<N> {
                 }
                 y + y0
             }
-            Segment::Hermite {
+            OSegment::Hermite {
                 t0,
                 h,
                 y0,
@@ -173,16 +204,19 @@ impl<const N: usize> Segment<N> {
 
 /// MATLAB's `ntrp45`: the Dormand–Prince continuous extension at `t` in the
 /// step from `t0` of size `h` with stages `k`.
-pub(crate) fn ntrp45<const N: usize>(
+pub(crate) fn ntrp45<D: Dim>(
     t: f64,
     t0: f64,
     h: f64,
-    y0: &SVector<f64, N>,
-    k: &[SVector<f64, N>; 7],
-) -> SVector<f64, N> {
+    y0: &OVector<f64, D>,
+    k: &[OVector<f64, D>; 7],
+) -> OVector<f64, D>
+where
+    DefaultAllocator: Allocator<D>,
+{
     let s = (t - t0) / h;
     let p = [s, s * s, s * s * s, s * s * s * s];
-    let mut acc = SVector::<f64, N>::zeros();
+    let mut acc = OVector::<f64, D>::zeros_generic(y0.shape_generic().0, Const::<1>);
     for (ki, bi) in k.iter().zip(DORMAND_PRINCE_45_DENSE.iter()) {
         let w = bi[0] * p[0] + bi[1] * p[1] + bi[2] * p[2] + bi[3] * p[3];
         if w != 0.0 {
@@ -192,19 +226,40 @@ pub(crate) fn ntrp45<const N: usize>(
     y0 + acc * h
 }
 
-/// The continuous solution: one [`Segment`] per accepted step, in the
+/// The continuous solution: one [`OSegment`] per accepted step, in the
 /// order of integration.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct DenseOutput<const N: usize> {
+#[derive(Debug, Clone, PartialEq)]
+pub struct ODenseOutput<D: Dim>
+where
+    DefaultAllocator: Allocator<D>,
+{
     /// The step interpolants.
-    pub segments: Vec<Segment<N>>,
+    pub segments: Vec<OSegment<D>>,
 }
 
-impl<const N: usize> DenseOutput<N> {
+impl<D: Dim> Default for ODenseOutput<D>
+where
+    DefaultAllocator: Allocator<D>,
+{
+    fn default() -> Self {
+        ODenseOutput { segments: Vec::new() }
+    }
+}
+
+/// The continuous solution of a fixed-size integration.
+pub type DenseOutput<const N: usize> = ODenseOutput<Const<N>>;
+
+/// The continuous solution of a run-time-sized integration.
+pub type DDenseOutput = ODenseOutput<Dyn>;
+
+impl<D: Dim> ODenseOutput<D>
+where
+    DefaultAllocator: Allocator<D>,
+{
     /// Evaluate at `t`: the interpolant of the step containing `t` (at a step
     /// boundary, the earlier step). `None` outside the integrated span or
     /// without segments.
-    pub fn eval(&self, t: f64) -> Option<SVector<f64, N>> {
+    pub fn eval(&self, t: f64) -> Option<OVector<f64, D>> {
         let first = self.segments.first()?;
         let last = self.segments.last()?;
         let (a, h0) = first.span();

@@ -1,7 +1,8 @@
 //! What to integrate over: the time span, the outputs, breakpoints and the
 //! termination predicate.
 
-use nalgebra::SVector;
+use nalgebra::{Const, Dim, Dyn, OVector};
+use nalgebra::{DefaultAllocator, allocator::Allocator};
 
 /// Where the solution is reported.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -14,8 +15,14 @@ pub enum Output<'a> {
     Times(&'a [f64]),
 }
 
-/// A termination predicate: `true` stops the integration.
-pub type Terminate<'a, const N: usize> = &'a mut dyn FnMut(f64, &SVector<f64, N>) -> bool;
+/// A termination predicate on a state of dimension `D`: `true` stops the integration.
+pub type OTerminate<'a, D> = &'a mut dyn FnMut(f64, &OVector<f64, D>) -> bool;
+
+/// A termination predicate on a fixed-size state: `true` stops the integration.
+pub type Terminate<'a, const N: usize> = OTerminate<'a, Const<N>>;
+
+/// A termination predicate on a run-time-sized state.
+pub type DTerminate<'a> = OTerminate<'a, Dyn>;
 
 /// The integration request: from `t0` to `t_end` (either direction), with
 /// outputs, breakpoints and an optional termination predicate.
@@ -33,19 +40,34 @@ pub type Terminate<'a, const N: usize> = &'a mut dyn FnMut(f64, &SVector<f64, N>
 ///   with its end `(t, y)`; when it returns `true` the integration stops, the
 ///   row `(t, y)` is appended to the output (if not already the last row) and
 ///   [`crate::Status::Terminated`] is reported.
-pub struct Span<'a, const N: usize> {
+///
+/// `D` is the state's dimension type: [`Span`] (`Const<N>`) for the
+/// fixed-size API, [`DSpan`] (`Dyn`) for [`crate::Integrator::integrate_dyn`].
+pub struct OSpan<'a, D: Dim>
+where
+    DefaultAllocator: Allocator<D>,
+{
     pub(crate) t0: f64,
     pub(crate) t_end: f64,
     pub(crate) output: Output<'a>,
     pub(crate) breakpoints: &'a [f64],
-    pub(crate) terminate: Option<Terminate<'a, N>>,
+    pub(crate) terminate: Option<OTerminate<'a, D>>,
     pub(crate) from_tspan: bool,
 }
 
-impl<'a, const N: usize> Span<'a, N> {
+/// The integration request for a fixed-size state $y \in \mathbb{R}^N$.
+pub type Span<'a, const N: usize> = OSpan<'a, Const<N>>;
+
+/// The integration request for a run-time-sized state.
+pub type DSpan<'a> = OSpan<'a, Dyn>;
+
+impl<'a, D: Dim> OSpan<'a, D>
+where
+    DefaultAllocator: Allocator<D>,
+{
     /// Integrate from `t0` to `t_end`, output at every step.
     pub fn new(t0: f64, t_end: f64) -> Self {
-        Span {
+        OSpan {
             t0,
             t_end,
             output: Output::Steps,
@@ -65,7 +87,7 @@ impl<'a, const N: usize> Span<'a, N> {
         } else {
             f64::NAN
         };
-        Span {
+        OSpan {
             t0,
             t_end,
             output: Output::Times(tspan),
@@ -88,7 +110,7 @@ impl<'a, const N: usize> Span<'a, N> {
     }
 
     /// Stop after the first accepted step whose end `(t, y)` satisfies `pred`.
-    pub fn terminate(mut self, pred: Terminate<'a, N>) -> Self {
+    pub fn terminate(mut self, pred: OTerminate<'a, D>) -> Self {
         self.terminate = Some(pred);
         self
     }

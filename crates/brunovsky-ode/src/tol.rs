@@ -1,6 +1,7 @@
 //! Tolerances: scalar or per component.
 
-use nalgebra::SVector;
+use nalgebra::allocator::Allocator;
+use nalgebra::{DefaultAllocator, Dim, OVector, SVector};
 
 use crate::OdeError;
 
@@ -34,7 +35,11 @@ impl<const N: usize> From<SVector<f64, N>> for Tolerance {
 
 impl Tolerance {
     /// Validate (finite, > 0, right length) and expand to a vector.
-    pub(crate) fn to_vector<const N: usize>(&self, name: &'static str) -> Result<SVector<f64, N>, OdeError> {
+    pub(crate) fn to_vector<D: Dim>(&self, name: &'static str, dim: D) -> Result<OVector<f64, D>, OdeError>
+    where
+        DefaultAllocator: Allocator<D>,
+    {
+        let n = dim.value();
         let check = |index: usize, value: f64| {
             if value.is_finite() && value > 0.0 {
                 Ok(value)
@@ -43,16 +48,20 @@ impl Tolerance {
             }
         };
         match self {
-            Tolerance::Scalar(v) => Ok(SVector::repeat(check(0, *v)?)),
+            Tolerance::Scalar(v) => Ok(OVector::from_element_generic(
+                dim,
+                nalgebra::Const::<1>,
+                check(0, *v)?,
+            )),
             Tolerance::PerComponent(v) => {
-                if v.len() != N {
+                if v.len() != n {
                     return Err(OdeError::ToleranceLength {
                         name,
                         len: v.len(),
-                        n: N,
+                        n,
                     });
                 }
-                let mut out = SVector::zeros();
+                let mut out = OVector::zeros_generic(dim, nalgebra::Const::<1>);
                 for (i, &x) in v.iter().enumerate() {
                     out[i] = check(i, x)?;
                 }

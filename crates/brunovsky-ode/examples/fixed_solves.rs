@@ -1,0 +1,67 @@
+//! A fixed-size solve with each integrator, for instruction counts of the
+//! stepping core (`valgrind --tool=callgrind` or `perf stat -e instructions`):
+//! a damped pendulum chain of 4 states from t = 0 to 20, output only at the
+//! end. Run with `cargo run --release -p brunovsky-ode --example fixed_solves -- dp45`
+//! (one of `rk4`, `dp45`, `ode45`, `dop853`, `all`).
+
+use brunovsky_ode::{Dop853, DormandPrince45, Integrator, Rk4, Span};
+use nalgebra::Vector4;
+
+fn f(_t: f64, y: &Vector4<f64>) -> Vector4<f64> {
+    Vector4::new(
+        y[1],
+        -y[0].sin() - 0.1 * y[1] + 0.5 * (y[2] - y[0]),
+        y[3],
+        -0.5 * (y[2] - y[0]) - 0.2 * y[3],
+    )
+}
+
+fn main() -> Result<(), brunovsky_ode::OdeError> {
+    let which = std::env::args().nth(1).unwrap_or_else(|| "all".into());
+    let y0 = Vector4::new(1.0, 0.0, -0.5, 0.2);
+    let out = [20.0];
+    let mut rhs = f;
+    let mut report = |name: &str, sol: brunovsky_ode::Solution<4>| {
+        let (t, y) = sol.last().expect("a row");
+        println!(
+            "{name}: t = {t}, y = {:?}, steps {}",
+            y.as_slice(),
+            sol.stats.steps
+        );
+    };
+    for _ in 0..20 {
+        if which == "rk4" || which == "all" {
+            report(
+                "rk4",
+                Rk4::new(1e-3).integrate(&mut rhs, &y0, Span::new(0.0, 20.0).output_at(&out))?,
+            );
+        }
+        if which == "dp45" || which == "all" {
+            report(
+                "dp45",
+                DormandPrince45::new(1e-10, 1e-12).integrate(
+                    &mut rhs,
+                    &y0,
+                    Span::new(0.0, 20.0).output_at(&out),
+                )?,
+            );
+        }
+        if which == "ode45" || which == "all" {
+            report(
+                "ode45",
+                DormandPrince45::ode45().with_rtol(1e-9).integrate(
+                    &mut rhs,
+                    &y0,
+                    Span::new(0.0, 20.0).output_at(&out),
+                )?,
+            );
+        }
+        if which == "dop853" || which == "all" {
+            report(
+                "dop853",
+                Dop853::new(1e-13, 1e-13).integrate(&mut rhs, &y0, Span::new(0.0, 20.0).output_at(&out))?,
+            );
+        }
+    }
+    Ok(())
+}
