@@ -789,3 +789,116 @@ pub fn compare_with_linear_model<const N: usize, I: Integrator>(
         stats_model: model.stats,
     })
 }
+
+/// The compiled parts of a feedback-linearizing controller whose state dimension is known only
+/// at run time ([`crate::DynLinearizingController`]): the same tuple, one-program law and fused
+/// closed loop as [`FeedbackLinearizingController`] builds (so both evaluate bit for bit alike),
+/// without the compile-time `N`.
+#[derive(Debug, Clone)]
+pub(crate) struct DynLawParts {
+    pub(crate) tuple: CompiledTuple,
+    /// $u = \alpha + \beta\,(k^\top T + w)$ over $(x, w)$.
+    pub(crate) u_prog: FastProgram,
+    law: Arc<BoundLaw>,
+    loop_cache: Arc<Mutex<Option<LoopEntry>>>,
+}
+
+impl DynLawParts {
+    /// The parts for tuple `lin` and gain `k` (`lin.n()` finite entries).
+    ///
+    /// # Errors
+    /// [`ControlError::Shape`] when `k` does not have `n` entries;
+    /// [`ControlError::InvalidParameter`] for a non-finite gain; parameter and compilation errors.
+    pub(crate) fn new(lin: &FeedbackLinearization, k: &[f64]) -> Result<Self, ControlError> {
+        if k.len() != lin.n() {
+            return Err(ControlError::Shape {
+                what: "gain k".into(),
+                expected: format!("{} entries", lin.n()),
+                got: format!("{}", k.len()),
+            });
+        }
+        if let Some((i, v)) = k.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(ControlError::InvalidParameter {
+                name: format!("k[{i}]"),
+                value: *v,
+                valid: "finite gains".into(),
+            });
+        }
+        let law = BoundLaw::new(lin)?;
+        let w = reference_symbol();
+        let u = law_expr(&law.t, &law.alpha, &law.beta, k, Some(&Expr::symbol(&w)))?;
+        let mut inputs = law.states.clone();
+        inputs.push(w);
+        let u_prog = FastProgram::new(compile(&[u], &inputs)?);
+        Ok(Self {
+            tuple: lin.compile()?,
+            u_prog,
+            law: Arc::new(law),
+            loop_cache: Arc::new(Mutex::new(None)),
+        })
+    }
+
+    /// The fused closed-loop program of `sys` (`n` states, one input) under the law with gain
+    /// `k` over $(x, w)$, as [`LinearizedLoop::new`] compiles it, cached per plant.
+    ///
+    /// # Errors
+    /// [`ControlError::Shape`] when `sys` does not have `k.len()` states and one input;
+    /// parameter and compilation errors.
+    pub(crate) fn fused_loop(&self, sys: &ControlAffine, k: &[f64]) -> Result<FastProgram, ControlError> {
+        let n = k.len();
+        if sys.n() != n || sys.m() != 1 {
+            return Err(ControlError::Shape {
+                what: format!("system `{}`", sys.name),
+                expected: format!("{n} states and 1 input"),
+                got: format!("{} states and {} inputs", sys.n(), sys.m()),
+            });
+        }
+        let (names, values) = bound_params(sys, "simulating the plant")?;
+        let mut plant_values = HashMap::new();
+        for (p, v) in names.iter().zip(values) {
+            let e = Expr::float(v).map_err(|_| ControlError::InvalidParameter {
+                name: p.name().to_string(),
+                value: v,
+                valid: "finite parameter values".into(),
+            })?;
+            plant_values.insert(p.clone(), e);
+        }
+        let mut key: Vec<Expr> = sys.f.iter().map(|e| e.subs(&plant_values)).collect();
+        key.extend(sys.g[0].iter().map(|e| e.subs(&plant_values)));
+        key.extend(sys.states.iter().map(Expr::symbol));
+        let mut cache = self.loop_cache.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some((cached, prog)) = cache.as_ref()
+            && *cached == key
+        {
+            return Ok(prog.clone());
+        }
+        let law = &self.law;
+        let rename: HashMap<Symbol, Expr> = law
+            .states
+            .iter()
+            .zip(&sys.states)
+            .filter(|(a, b)| a != b)
+            .map(|(a, b)| (a.clone(), Expr::symbol(b)))
+            .collect();
+        let re = |e: &Expr| {
+            if rename.is_empty() {
+                e.clone()
+            } else {
+                e.subs(&rename)
+            }
+        };
+        let t: Vec<Expr> = law.t.iter().map(re).collect();
+        let w = Expr::symbol(&reference_symbol());
+        let u = law_expr(&t, &re(&law.alpha), &re(&law.beta), k, Some(&w))?;
+        // as in fused_loop_program: u is a let, so g u does not simplify
+        let u_sym = Symbol::new("u#control");
+        let field: Vec<Expr> = (0..n)
+            .map(|i| &key[i] + &(&key[n + i] * Expr::symbol(&u_sym)))
+            .collect();
+        let mut inputs = sys.states.clone();
+        inputs.push(reference_symbol());
+        let prog = FastProgram::new(compile_with_lets(&[(u_sym, u)], &field, &inputs)?);
+        *cache = Some((key, prog.clone()));
+        Ok(prog)
+    }
+}

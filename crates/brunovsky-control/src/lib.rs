@@ -25,6 +25,7 @@
 pub mod claims;
 pub mod codegen;
 pub mod computed_torque;
+mod dyn_loop;
 pub mod error;
 pub mod feedback;
 pub mod io_linearization;
@@ -37,4 +38,13 @@ pub mod sim;
 pub mod sweep;
 pub mod trajectory;
 
+pub use dyn_loop::{
+    DynLinearModelComparison, DynLinearizedLoop, DynLinearizingController, DynOutputReference, DynTracking,
+    compare_with_linear_model_dyn,
+};
 pub use error::ControlError;
+pub use feedback::{
+    AffineDynamics, ConstantOutput, FeedbackLinearizingController, LinearModelComparison, LinearizedLoop,
+    OutputReference, SineOutput, compare_with_linear_model,
+};
+pub use sim::{DynClosedLoop, DynClosedLoopRun, DynControlLaw, DynPlant, simulate_dyn};

@@ -13,9 +13,13 @@
 //!
 //! Plain closures are plants and laws: `|t, x, u| …` implements [`Plant`],
 //! `|t, x| …` implements [`ControlLaw`].
+//!
+//! For sizes known only at run time (a system file): [`DynPlant`] ($n$, $m$, $f(t, x, u)$ in
+//! place), [`DynControlLaw`] ($u(t, x)$ in place) and the one simulator [`simulate_dyn`] that
+//! joins any of them on brunovsky-ode's run-time path.
 
-use brunovsky_ode::{Integrator, Rhs, Span, Stats};
-use nalgebra::SVector;
+use brunovsky_ode::{DSpan, DynRhs, Integrator, Rhs, Span, Stats};
+use nalgebra::{DVector, SVector};
 
 use crate::error::ControlError;
 
@@ -277,6 +281,177 @@ where
         })
         .collect();
     Ok(ClosedLoopRun {
+        t: sol.t,
+        x: sol.y,
+        u,
+        stats: sol.stats,
+    })
+}
+
+/// A plant $\dot x = f(t, x, u)$ whose sizes are known only at run time: $n$ states and $m$
+/// inputs (a system file becomes one through [`crate::AffineDynamics`]). The run-time
+/// counterpart of [`Plant`], evaluated in place so a simulation allocates nothing per step.
+pub trait DynPlant {
+    /// Number of states $n$.
+    fn n(&self) -> usize;
+
+    /// Number of inputs $m$.
+    fn m(&self) -> usize;
+
+    /// Write $f(t, x, u)$ into `dx` (`x`, `dx` of length $n$, `u` of length $m$).
+    fn f(&mut self, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]);
+}
+
+/// A system file's compiled dynamics $\dot x = f(x) + \sum_j g_j(x) u_j$ (time-invariant).
+impl DynPlant for crate::AffineDynamics {
+    fn n(&self) -> usize {
+        crate::AffineDynamics::n(self)
+    }
+
+    fn m(&self) -> usize {
+        crate::AffineDynamics::m(self)
+    }
+
+    fn f(&mut self, _t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
+        self.eval(x, u, dx);
+    }
+}
+
+/// A state-feedback law $u = k(t, x)$ for run-time sizes: the run-time counterpart of
+/// [`ControlLaw`], written in place. Implemented by the feedback-linearizing controllers
+/// ([`crate::DynLinearizingController`], [`crate::FeedbackLinearizingController`], tracking
+/// through [`crate::DynTracking`]), the MIMO one ([`crate::mimo::MimoFeedbackLinearizing`])
+/// and closures `FnMut(f64, &[f64], &mut [f64])`.
+pub trait DynControlLaw {
+    /// Write $k(t, x)$ into `u` (length $m$ of the plant).
+    fn u(&mut self, t: f64, x: &[f64], u: &mut [f64]);
+}
+
+impl<F> DynControlLaw for F
+where
+    F: FnMut(f64, &[f64], &mut [f64]),
+{
+    fn u(&mut self, t: f64, x: &[f64], u: &mut [f64]) {
+        self(t, x, u)
+    }
+}
+
+/// The MIMO law $u = A(x)^{-1}(v - b(x))$; where $A(x)$ is singular the input is NaN, which
+/// the integrator reports as a non-finite state.
+impl DynControlLaw for crate::mimo::MimoFeedbackLinearizing {
+    fn u(&mut self, _t: f64, x: &[f64], u: &mut [f64]) {
+        if self.control(x, u).is_err() {
+            u.fill(f64::NAN);
+        }
+    }
+}
+
+/// $\dot x = f(t, x, k(t, x))$ for run-time sizes as a brunovsky-ode right-hand side
+/// ([`brunovsky_ode::DynRhs`]); the input buffer is sized once.
+pub struct DynClosedLoop<'a, P: ?Sized, C: ?Sized> {
+    plant: &'a mut P,
+    law: &'a mut C,
+    u: Vec<f64>,
+}
+
+impl<'a, P: DynPlant + ?Sized, C: DynControlLaw + ?Sized> DynClosedLoop<'a, P, C> {
+    /// Join `plant` and `law`.
+    pub fn new(plant: &'a mut P, law: &'a mut C) -> Self {
+        let m = plant.m();
+        Self {
+            plant,
+            law,
+            u: vec![0.0; m],
+        }
+    }
+
+    /// The input $k(t, x)$ the loop applies (into the loop's buffer).
+    pub fn input(&mut self, t: f64, x: &[f64]) -> &[f64] {
+        self.law.u(t, x, &mut self.u);
+        &self.u
+    }
+}
+
+impl<P: DynPlant + ?Sized, C: DynControlLaw + ?Sized> DynRhs for DynClosedLoop<'_, P, C> {
+    fn eval_into(&mut self, t: f64, x: &DVector<f64>, dx: &mut DVector<f64>) {
+        self.law.u(t, x.as_slice(), &mut self.u);
+        self.plant.f(t, x.as_slice(), &self.u, dx.as_mut_slice());
+    }
+}
+
+/// A simulated closed loop of run-time sizes: states and inputs at the output times.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DynClosedLoopRun {
+    /// Output times.
+    pub t: Vec<f64>,
+    /// States $x(t_i)$ ($n$ entries each).
+    pub x: Vec<DVector<f64>>,
+    /// Inputs $u(t_i) = k(t_i, x(t_i))$ ($m$ entries each).
+    pub u: Vec<DVector<f64>>,
+    /// Integrator statistics.
+    pub stats: Stats,
+}
+
+impl DynClosedLoopRun {
+    /// Largest Euclidean norm of the input over the output times.
+    pub fn peak_input(&self) -> f64 {
+        self.u.iter().map(|u| u.norm()).fold(0.0, f64::max)
+    }
+}
+
+/// The one simulator for run-time sizes: $\dot x = f(t, x, k(t, x))$ of any [`DynPlant`] under
+/// any [`DynControlLaw`] from `x0`, output at `tspan` (MATLAB-style: at least 2 strictly
+/// monotone times), on brunovsky-ode's run-time path (no allocation per step).
+///
+/// # Errors
+/// [`ControlError::Shape`] when `x0` does not have the plant's $n$ entries;
+/// [`ControlError::Ode`] if the integrator fails.
+///
+/// # Examples
+/// ```
+/// use brunovsky_control::{DynPlant, simulate_dyn};
+/// use brunovsky_ode::{DormandPrince45, colon};
+/// // the double integrator x1' = x2, x2' = u with u = -2 x1 - 3 x2 (poles -1, -2)
+/// struct Double;
+/// impl DynPlant for Double {
+///     fn n(&self) -> usize { 2 }
+///     fn m(&self) -> usize { 1 }
+///     fn f(&mut self, _t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) { dx[0] = x[1]; dx[1] = u[0]; }
+/// }
+/// let mut law = |_t: f64, x: &[f64], u: &mut [f64]| u[0] = -2.0 * x[0] - 3.0 * x[1];
+/// let tspan = colon(0.0, 0.5, 5.0).unwrap();
+/// let run = simulate_dyn(&DormandPrince45::new(1e-10, 1e-12), &mut Double, &mut law, &[1.0, 0.0], &tspan).unwrap();
+/// let t = 5.0f64;
+/// assert!((run.x[10][0] - (2.0 * (-t).exp() - (-2.0 * t).exp())).abs() < 1e-8);
+/// ```
+pub fn simulate_dyn<I, P, C>(
+    solver: &I,
+    plant: &mut P,
+    law: &mut C,
+    x0: &[f64],
+    tspan: &[f64],
+) -> Result<DynClosedLoopRun, ControlError>
+where
+    I: Integrator,
+    P: DynPlant + ?Sized,
+    C: DynControlLaw + ?Sized,
+{
+    if x0.len() != plant.n() {
+        return Err(ControlError::Shape {
+            what: "initial state x0".into(),
+            expected: format!("{} entries", plant.n()),
+            got: format!("{}", x0.len()),
+        });
+    }
+    let mut rhs = DynClosedLoop::new(plant, law);
+    let sol = solver.integrate_dyn(&mut rhs, &DVector::from_column_slice(x0), DSpan::tspan(tspan))?;
+    let u = sol
+        .t
+        .iter()
+        .zip(&sol.y)
+        .map(|(&t, x)| DVector::from_column_slice(rhs.input(t, x.as_slice())))
+        .collect();
+    Ok(DynClosedLoopRun {
         t: sol.t,
         x: sol.y,
         u,
