@@ -1,11 +1,10 @@
 //! `brunovsky simulate`: the feedback-linearized closed loop of a system file,
 //! beside its linear model, with the check `max |T(x(t)) - z(t)|`.
 
-use brunovsky_control::feedback::{FeedbackLinearizingController, compare_with_linear_model};
 use brunovsky_control::poles::Complex64;
+use brunovsky_control::{DynLinearizingController, compare_with_linear_model_dyn};
 use brunovsky_lie::ControlAffine;
 use brunovsky_sym::Expr;
-use nalgebra::SVector;
 use serde_json::json;
 
 use crate::args;
@@ -140,13 +139,16 @@ struct Stop {
     cause: String,
 }
 
-fn run_n<const N: usize>(o: &SimulateOpts<'_>, sys: &ControlAffine, h: &Expr) -> Result<String> {
-    let x0 = args::vector_n("--x0", o.x0, N)?;
+/// The closed loop of `sys` (any number of states `n`, on the run-time path of
+/// brunovsky-ode and brunovsky-control) beside its linear model.
+fn run_loop(o: &SimulateOpts<'_>, sys: &ControlAffine, h: &Expr) -> Result<String> {
+    let n = sys.n();
+    let x0 = args::vector_n("--x0", o.x0, n)?;
     let poles = poles("--poles", o.poles)?;
-    if poles.len() != N {
+    if poles.len() != n {
         return Err(CliError::arg(
             "--poles",
-            format!("expected {N} poles (one per state), got {}", poles.len()),
+            format!("expected {n} poles (one per state), got {}", poles.len()),
         ));
     }
     if !(o.t_end.is_finite() && o.t_end > 0.0) {
@@ -177,13 +179,11 @@ fn run_n<const N: usize>(o: &SimulateOpts<'_>, sys: &ControlAffine, h: &Expr) ->
     let times = brunovsky_ode::decimal_linspace(0.0, o.t_end, steps + 1);
     let lin = brunovsky_lie::FeedbackLinearization::new(sys, h)?;
     let k = brunovsky_control::poles::chain_gains(&poles)?;
-    let ctrl =
-        FeedbackLinearizingController::<N>::new(&lin, SVector::<f64, N>::from_column_slice(k.as_slice()))?;
+    let ctrl = DynLinearizingController::new(&lin, k.as_slice())?;
     if let Some(w) = unstable_poles_warning(&poles) {
         eprintln!("brunovsky: warning: {w}");
     }
-    let x0 = SVector::<f64, N>::from_column_slice(&x0);
-    let first = with_solver!(o.solver, |s| compare_with_linear_model(
+    let first = with_solver!(o.solver, |s| compare_with_linear_model_dyn(
         sys, &ctrl, None, &x0, &times, &s
     ));
     // A run that reaches the singular set of beta (L_g L_f^(n-1) h = 0) cannot go on: the
@@ -204,7 +204,7 @@ fn run_n<const N: usize>(o: &SimulateOpts<'_>, sys: &ControlAffine, h: &Expr) ->
                 kept.push(t_fail);
             }
             let rerun = if kept.len() >= 2 {
-                with_solver!(o.solver, |s| compare_with_linear_model(
+                with_solver!(o.solver, |s| compare_with_linear_model_dyn(
                     sys, &ctrl, None, &x0, &kept, &s
                 ))
                 .ok()
@@ -217,11 +217,11 @@ fn run_n<const N: usize>(o: &SimulateOpts<'_>, sys: &ControlAffine, h: &Expr) ->
                         .map(|x| x.iter().copied().collect())
                         .unwrap_or_default()
                 }
-                None => x0.iter().copied().collect(),
+                None => x0.clone(),
             };
             let b = crate::analyze::bindings_at(sys, &x_stop, "--x0")?;
             let lead = lin.lg_lf.eval(&b).ok().filter(|v| v.is_finite());
-            let lead0 = crate::analyze::bindings_at(sys, x0.as_slice(), "--x0")
+            let lead0 = crate::analyze::bindings_at(sys, &x0, "--x0")
                 .ok()
                 .and_then(|b0| lin.lg_lf.eval(&b0).ok());
             let near = match (lead, lead0) {
@@ -263,10 +263,10 @@ fn run_n<const N: usize>(o: &SimulateOpts<'_>, sys: &ControlAffine, h: &Expr) ->
             for n in &names {
                 s.push_str(&format!(",{n}"));
             }
-            for i in 1..=N {
+            for i in 1..=n {
                 s.push_str(&format!(",T{i}"));
             }
-            for i in 1..=N {
+            for i in 1..=n {
                 s.push_str(&format!(",z{i}"));
             }
             s.push_str(",u\n");
@@ -310,7 +310,7 @@ fn run_n<const N: usize>(o: &SimulateOpts<'_>, sys: &ControlAffine, h: &Expr) ->
                 "completed": stop.is_none(),
                 "stopped_at": stop.as_ref().map(|st| json!({"t": st.t, "x": st.x, "leading_coefficient": st.lead, "reason": st.cause})),
                 "t_last": cmp.t.last(),
-                "x0": x0.iter().copied().collect::<Vec<_>>(),
+                "x0": x0,
                 "t_end": o.t_end,
                 "final_x": last,
                 "max_abs_T_minus_z": cmp.max_deviation,
@@ -415,18 +415,5 @@ pub fn run(o: &SimulateOpts<'_>) -> Result<String> {
             o.system
         )));
     }
-    match sys.n() {
-        1 => run_n::<1>(o, &sys, &h),
-        2 => run_n::<2>(o, &sys, &h),
-        3 => run_n::<3>(o, &sys, &h),
-        4 => run_n::<4>(o, &sys, &h),
-        5 => run_n::<5>(o, &sys, &h),
-        6 => run_n::<6>(o, &sys, &h),
-        7 => run_n::<7>(o, &sys, &h),
-        8 => run_n::<8>(o, &sys, &h),
-        n => Err(CliError::Analysis(format!(
-            "`{}` has {n} states; `simulate` handles 1 to 8",
-            sys.name
-        ))),
-    }
+    run_loop(o, &sys, &h)
 }

@@ -353,20 +353,23 @@ struct PoleRow {
 /// A pole sweep's rows, its shard, its point count and its definition.
 type PoleSweep = (Vec<(usize, PoleRow)>, Shard, usize, SweepDefinition);
 
-fn pole_sweep_n<const N: usize>(
+/// The pole sweep of `sys` (any number of states `n`, on the run-time path of
+/// brunovsky-ode and brunovsky-control).
+fn pole_sweep(
     o: &PoleSweepOpts<'_>,
     sys: &brunovsky_lie::ControlAffine,
     h: &brunovsky_sym::Expr,
 ) -> Result<PoleSweep> {
-    use brunovsky_control::feedback::{FeedbackLinearizingController, LinearizedLoop};
+    use brunovsky_control::{DynLinearizedLoop, DynLinearizingController};
     use brunovsky_ode::Integrator;
-    let x0 = nalgebra::SVector::<f64, N>::from_column_slice(&args::vector_n("--x0", o.x0, N)?);
+    let n = sys.n();
+    let x0 = nalgebra::DVector::from_vec(args::vector_n("--x0", o.x0, n)?);
     // real or complex-conjugate poles, as `simulate` takes them
     let base = crate::simulate::poles("--poles", o.poles)?;
-    if base.len() != N {
+    if base.len() != n {
         return Err(CliError::arg(
             "--poles",
-            format!("expected {N} poles (one per state), got {}", base.len()),
+            format!("expected {n} poles (one per state), got {}", base.len()),
         ));
     }
     brunovsky_control::poles::check_conjugate_symmetry(&base)
@@ -409,17 +412,13 @@ fn pole_sweep_n<const N: usize>(
             let poles: Vec<_> = base.iter().map(|p| p * scale).collect();
             let run = || -> std::result::Result<(Option<f64>, f64, f64), String> {
                 let k = brunovsky_control::poles::chain_gains(&poles).map_err(|e| e.to_string())?;
-                let ctrl = FeedbackLinearizingController::<N>::new(
-                    &lin,
-                    nalgebra::SVector::<f64, N>::from_column_slice(k.as_slice()),
-                )
-                .map_err(|e| e.to_string())?;
-                let mut lp = LinearizedLoop::new(sys, &ctrl, None).map_err(|e| e.to_string())?;
-                let sol = s.solve_at(&mut lp, &times, &x0).map_err(|e| e.to_string())?;
+                let ctrl = DynLinearizingController::new(&lin, k.as_slice()).map_err(|e| e.to_string())?;
+                let mut lp = DynLinearizedLoop::new(sys, &ctrl, None).map_err(|e| e.to_string())?;
+                let sol = s.solve_at_dyn(&mut lp, &times, &x0).map_err(|e| e.to_string())?;
                 // 2 % settling of the output y = T_1(x) (of |T(x)|_inf when y(0) = 0)
-                let size = |x: &nalgebra::SVector<f64, N>| {
-                    let z = ctrl.transform(x);
-                    if ctrl.transform(&x0)[0] != 0.0 {
+                let size = |x: &nalgebra::DVector<f64>| {
+                    let z = ctrl.transform(x.as_slice());
+                    if ctrl.transform(x0.as_slice())[0] != 0.0 {
                         z[0].abs()
                     } else {
                         z.amax()
@@ -431,7 +430,7 @@ fn pole_sweep_n<const N: usize>(
                     .t
                     .iter()
                     .zip(&sol.y)
-                    .fold(0.0f64, |m, (t, x)| m.max(lp.control(*t, x).abs()));
+                    .fold(0.0f64, |m, (t, x)| m.max(lp.control(*t, x.as_slice()).abs()));
                 let settle = brunovsky_control::sweep::settling_time(&sol.t, &err, o.band * z0);
                 Ok((settle, peak_u, *err.last().unwrap_or(&f64::NAN)))
             };
@@ -498,20 +497,7 @@ pub fn run_poles(o: &PoleSweepOpts<'_>) -> Result<String> {
     }
     crate::util::require_numbers(&sys, "simulation")?;
     let h = crate::simulate::choose_output(&sys, o.output)?;
-    let (rows, shard, points, definition) = match sys.n() {
-        1 => pole_sweep_n::<1>(o, &sys, &h)?,
-        2 => pole_sweep_n::<2>(o, &sys, &h)?,
-        3 => pole_sweep_n::<3>(o, &sys, &h)?,
-        4 => pole_sweep_n::<4>(o, &sys, &h)?,
-        5 => pole_sweep_n::<5>(o, &sys, &h)?,
-        6 => pole_sweep_n::<6>(o, &sys, &h)?,
-        n => {
-            return Err(CliError::Analysis(format!(
-                "`{}` has {n} states; the pole sweep handles 1 to 6",
-                sys.name
-            )));
-        }
-    };
+    let (rows, shard, points, definition) = pole_sweep(o, &sys, &h)?;
     let body = match o.format {
         Format::Json => rows
             .iter()

@@ -108,7 +108,11 @@ impl DynLinearizingController {
     ///
     /// # Errors
     /// Lie errors (relative degree below $n$, …), [`ControlError::PoleCount`], pole errors.
-    pub fn with_poles(sys: &ControlAffine, h: &brunovsky_sym::Expr, poles: &[f64]) -> Result<Self, ControlError> {
+    pub fn with_poles(
+        sys: &ControlAffine,
+        h: &brunovsky_sym::Expr,
+        poles: &[f64],
+    ) -> Result<Self, ControlError> {
         if poles.len() != sys.n() {
             return Err(ControlError::PoleCount {
                 n: sys.n(),
