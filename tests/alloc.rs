@@ -148,3 +148,80 @@ fn the_counter_counts() {
         "every-step output: {a1} allocations for 1 s, {a10} for 10 s"
     );
 }
+
+/// The run-time-dimension closed loop (a system file's path): `DynLinearizedLoop::eval_into`
+/// allocates nothing, a DP45 solve of it through `integrate_dyn` allocates the same for 1 s and
+/// 10 s (its stage buffers once per solve), and so does the one simulator `simulate_dyn`
+/// joining the system's compiled plant and the controller as a control law.
+#[test]
+fn dyn_closed_loop_allocates_nothing_per_step() {
+    use brunovsky::control::{AffineDynamics, DynLinearizedLoop, DynLinearizingController, simulate_dyn};
+    use brunovsky::ode::{DSpan, DynRhs};
+    use nalgebra::DVector;
+
+    let sys = system();
+    let (_, _, fl) = derive(&sys);
+    let ctrl = DynLinearizingController::new(&fl, &fixture::GAINS).expect("the tuple compiles");
+    let mut lp = DynLinearizedLoop::new(&sys, &ctrl, None).expect("the plant compiles");
+    let states: Vec<DVector<f64>> = fixture::seeded_states(500, 3)
+        .iter()
+        .map(|x| DVector::from_column_slice(x.as_slice()))
+        .collect();
+    // The first call in this thread sizes the per-thread scratch of the controller's law.
+    let _ = ctrl.control(states[0].as_slice());
+    let mut dx = DVector::zeros(4);
+    let (a, sum) = allocations(|| {
+        let mut sum = 0.0;
+        for x in &states {
+            lp.eval_into(0.0, x, &mut dx);
+            sum += dx[3] + ctrl.control(x.as_slice());
+        }
+        sum
+    });
+    assert!(sum.is_finite());
+    assert_eq!(
+        a,
+        0,
+        "{a} allocations in {} loop and controller calls",
+        2 * states.len()
+    );
+
+    let x0 = DVector::from_column_slice(&X0);
+    let mut solve = |t_end: f64| {
+        let out = [t_end];
+        DormandPrince45::new(1e-9, 1e-12)
+            .integrate_dyn(&mut lp, &x0, DSpan::new(0.0, t_end).output_at(&out))
+            .expect("integrates")
+            .stats
+            .steps
+    };
+    let (a1, s1) = allocations(|| solve(1.0));
+    let (a10, s10) = allocations(|| solve(10.0));
+    assert!(
+        s10 > s1 + 100,
+        "10 s should take many more steps than 1 s: {s1} vs {s10}"
+    );
+    assert_eq!(a1, a10, "allocations: {a1} for {s1} steps, {a10} for {s10} steps");
+
+    let mut plant = AffineDynamics::new(&sys).expect("the plant compiles");
+    let mut law = ctrl.clone();
+    let mut sim = |t_end: f64| {
+        simulate_dyn(
+            &DormandPrince45::new(1e-9, 1e-12),
+            &mut plant,
+            &mut law,
+            &X0,
+            &[0.0, t_end],
+        )
+        .expect("simulates")
+        .stats
+        .steps
+    };
+    let (a1, s1) = allocations(|| sim(1.0));
+    let (a10, s10) = allocations(|| sim(10.0));
+    assert!(s10 > s1 + 100, "simulate_dyn steps: {s1} vs {s10}");
+    assert_eq!(
+        a1, a10,
+        "simulate_dyn allocations: {a1} for {s1} steps, {a10} for {s10} steps"
+    );
+}
