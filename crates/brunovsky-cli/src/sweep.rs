@@ -416,16 +416,14 @@ fn pole_sweep(
                 let mut lp = DynLinearizedLoop::new(sys, &ctrl, None).map_err(|e| e.to_string())?;
                 let sol = s.solve_at_dyn(&mut lp, &times, &x0).map_err(|e| e.to_string())?;
                 // 2 % settling of the output y = T_1(x) (of |T(x)|_inf when y(0) = 0)
-                let size = |x: &nalgebra::DVector<f64>| {
-                    let z = ctrl.transform(x.as_slice());
-                    if ctrl.transform(x0.as_slice())[0] != 0.0 {
-                        z[0].abs()
-                    } else {
-                        z.amax()
-                    }
+                let by_output = ctrl.transform(x0.as_slice())[0] != 0.0;
+                let mut z = nalgebra::DVector::zeros(n);
+                let mut size = |x: &nalgebra::DVector<f64>| {
+                    ctrl.transform_into(x.as_slice(), z.as_mut_slice());
+                    if by_output { z[0].abs() } else { z.amax() }
                 };
                 let z0 = size(&x0).max(f64::MIN_POSITIVE);
-                let err: Vec<f64> = sol.y.iter().map(size).collect();
+                let err: Vec<f64> = sol.y.iter().map(&mut size).collect();
                 let peak_u = sol
                     .t
                     .iter()

@@ -10,7 +10,7 @@ use crate::driver::{
     step_point, zeros,
 };
 use crate::rhs::{DynField, Field, FixedField};
-use crate::solution::{OSegment, OSolution, Stats};
+use crate::solution::{OSegment, OSolution, Stats, dop853_eval};
 use crate::span::OSpan;
 use crate::tableau::{DOP853 as T, DOP853_DENSE, DOP853_E3};
 use crate::{DSolution, DSpan, DynRhs, Integrator, OdeError, Rhs, Solution, Span, Tolerance};
@@ -385,7 +385,8 @@ where
     }
 
     fn interpolate<F: Field<D>>(&mut self, rhs: &mut F, t: f64, stats: &mut Stats) -> OVector<f64, D> {
-        self.segment(rhs, stats).eval(t)
+        self.build_dense(rhs, stats);
+        dop853_eval(t, self.t_old, self.h, &self.y_old, &self.f)
     }
 
     fn segment<F: Field<D>>(&mut self, rhs: &mut F, stats: &mut Stats) -> OSegment<D> {

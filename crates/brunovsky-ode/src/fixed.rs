@@ -7,7 +7,7 @@ use crate::driver::{
     Stepper, check_attempts, check_step, combine_into, drive, is_finite, stages, step_point, zeros,
 };
 use crate::rhs::{DynField, Field, FixedField};
-use crate::solution::{OSegment, OSolution, Stats};
+use crate::solution::{OSegment, OSolution, Stats, hermite_eval};
 use crate::span::OSpan;
 use crate::tableau::{DORMAND_PRINCE_45, RK4, Tableau};
 use crate::{DSolution, DSpan, DynRhs, Integrator, OdeError, Rhs, Solution, Span};
@@ -334,8 +334,16 @@ where
         &self.y
     }
 
-    fn interpolate<F: Field<D>>(&mut self, rhs: &mut F, t: f64, stats: &mut Stats) -> OVector<f64, D> {
-        self.segment(rhs, stats).eval(t)
+    fn interpolate<F: Field<D>>(&mut self, _rhs: &mut F, t: f64, _stats: &mut Stats) -> OVector<f64, D> {
+        hermite_eval(
+            t,
+            self.t_old,
+            self.t - self.t_old,
+            &self.y_old,
+            &self.y,
+            &self.f_old,
+            &self.f,
+        )
     }
 
     fn segment<F: Field<D>>(&mut self, _rhs: &mut F, _stats: &mut Stats) -> OSegment<D> {

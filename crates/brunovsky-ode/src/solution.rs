@@ -169,19 +169,7 @@ where
     pub fn eval(&self, t: f64) -> OVector<f64, D> {
         match self {
             OSegment::Dp45 { t0, h, y0, k } => ntrp45(t, *t0, *h, y0, k),
-            OSegment::Dop853 { t0, h, y0, f } => {
-                let s = (t - t0) / h;
-                let mut y = OVector::<f64, D>::zeros_generic(y0.shape_generic().0, Const::<1>);
-                for (i, fi) in f.iter().rev().enumerate() {
-                    y += fi;
-                    if i % 2 == 0 {
-                        y *= s;
-                    } else {
-                        y *= 1.0 - s;
-                    }
-                }
-                y + y0
-            }
+            OSegment::Dop853 { t0, h, y0, f } => dop853_eval(t, *t0, *h, y0, f),
             OSegment::Hermite {
                 t0,
                 h,
@@ -189,17 +177,66 @@ where
                 y1,
                 f0,
                 f1,
-            } => {
-                let s = (t - t0) / h;
-                let s2 = s * s;
-                let s3 = s2 * s;
-                y0 * (2.0 * s3 - 3.0 * s2 + 1.0)
-                    + f0 * (h * (s3 - 2.0 * s2 + s))
-                    + y1 * (-2.0 * s3 + 3.0 * s2)
-                    + f1 * (h * (s3 - s2))
-            }
+            } => hermite_eval(t, *t0, *h, y0, y1, f0, f1),
         }
     }
+}
+
+/// DOP853's interpolant at `t` in the step from `t0` of size `h` with
+/// coefficients `f`: $y_0 + s(F_0 + (1-s)(F_1 + s(F_2 + \dots)))$, one
+/// allocation (the result).
+pub(crate) fn dop853_eval<D: Dim>(
+    t: f64,
+    t0: f64,
+    h: f64,
+    y0: &OVector<f64, D>,
+    f: &[OVector<f64, D>; 7],
+) -> OVector<f64, D>
+where
+    DefaultAllocator: Allocator<D>,
+{
+    let s = (t - t0) / h;
+    let mut y = OVector::<f64, D>::zeros_generic(y0.shape_generic().0, Const::<1>);
+    for (i, fi) in f.iter().rev().enumerate() {
+        y += fi;
+        if i % 2 == 0 {
+            y *= s;
+        } else {
+            y *= 1.0 - s;
+        }
+    }
+    y += y0;
+    y
+}
+
+/// Cubic Hermite interpolation at `t` in the step from `t0` of size `h`
+/// (end values `y0`, `y1`, slopes `f0`, `f1`), one allocation (the result).
+pub(crate) fn hermite_eval<D: Dim>(
+    t: f64,
+    t0: f64,
+    h: f64,
+    y0: &OVector<f64, D>,
+    y1: &OVector<f64, D>,
+    f0: &OVector<f64, D>,
+    f1: &OVector<f64, D>,
+) -> OVector<f64, D>
+where
+    DefaultAllocator: Allocator<D>,
+{
+    let s = (t - t0) / h;
+    let s2 = s * s;
+    let s3 = s2 * s;
+    let (c0, c1, c2, c3) = (
+        2.0 * s3 - 3.0 * s2 + 1.0,
+        h * (s3 - 2.0 * s2 + s),
+        -2.0 * s3 + 3.0 * s2,
+        h * (s3 - s2),
+    );
+    let mut out = y0.clone();
+    for (((o, a), b), c) in out.iter_mut().zip(f0.iter()).zip(y1.iter()).zip(f1.iter()) {
+        *o = *o * c0 + a * c1 + b * c2 + c * c3;
+    }
+    out
 }
 
 /// MATLAB's `ntrp45`: the Dormand–Prince continuous extension at `t` in the
@@ -220,10 +257,13 @@ where
     for (ki, bi) in k.iter().zip(DORMAND_PRINCE_45_DENSE.iter()) {
         let w = bi[0] * p[0] + bi[1] * p[1] + bi[2] * p[2] + bi[3] * p[3];
         if w != 0.0 {
-            acc += ki * w;
+            // acc += k_i w, in place
+            acc.zip_apply(ki, |a, x| *a += x * w);
         }
     }
-    y0 + acc * h
+    // y0 + acc h, into acc
+    acc.zip_apply(y0, |a, y| *a = y + *a * h);
+    acc
 }
 
 /// The continuous solution: one [`OSegment`] per accepted step, in the
