@@ -180,3 +180,25 @@ fn simulate_dyn_follows_the_fused_loop_and_the_linear_model() {
     let err = simulate_dyn(&integ, &mut plant, &mut law, &[0.0; 3], &times).unwrap_err();
     assert!(err.to_string().contains('4'), "{err}");
 }
+
+#[test]
+fn dyn_controller_inputs_are_validated_with_typed_errors() {
+    use brunovsky_control::{ControlError, DynLinearizedLoop};
+    let fj = FlexibleJoint::default().control_affine();
+    let lin = FeedbackLinearization::new(&fj, &fj.outputs[0]).unwrap();
+    let e = DynLinearizingController::new(&lin, &[-1.0, -2.0, -3.0]).unwrap_err();
+    assert!(matches!(e, ControlError::Shape { .. }), "{e}");
+    let e = DynLinearizingController::new(&lin, &[-1.0, f64::NAN, -3.0, -4.0]).unwrap_err();
+    assert!(matches!(e, ControlError::InvalidParameter { .. }), "{e}");
+    let e = DynLinearizingController::with_poles(&fj, &fj.outputs[0], &[-1.0, -2.0]).unwrap_err();
+    assert!(matches!(e, ControlError::PoleCount { n: 4, got: 2 }), "{e}");
+    // a plant with another number of states cannot close this controller's loop
+    let ctrl = DynLinearizingController::new(&lin, &[-24.0, -50.0, -35.0, -10.0]).unwrap();
+    let e = DynLinearizedLoop::new(&pendulum(), &ctrl, None)
+        .err()
+        .expect("a shape error");
+    assert!(matches!(e, ControlError::Shape { .. }), "{e}");
+    let e =
+        compare_with_linear_model_dyn(&fj, &ctrl, None, &[0.0; 3], &[0.0, 1.0], &Rk4::new(0.1)).unwrap_err();
+    assert!(matches!(e, ControlError::Shape { .. }), "{e}");
+}
