@@ -7,7 +7,7 @@ use nalgebra::{DVector, DefaultAllocator, Dim, OVector, SVector};
 use crate::dopri5::{DEFAULT_MAX_STEPS, hairer_initial_step};
 use crate::driver::{
     Stepper, check_attempts, check_step_options, combine_into, drive, eps, is_finite, norm_sq, stages,
-    step_point, zeros,
+    step_point, zeros, zip1, zip2,
 };
 use crate::rhs::{DynField, Field, FixedField};
 use crate::solution::{OSegment, OSolution, Stats, dop853_eval};
@@ -229,18 +229,19 @@ where
         stats.rhs_evals += 3;
         let [f0, f1, f2, rest @ ..] = &mut self.f;
         // F_0 = y - y_old, F_1 = h k_1 - F_0, F_2 = 2 F_0 - h (k_13 + k_1)
-        f0.zip_zip_apply(&self.y, &self.y_old, |o, a, b| *o = a - b);
-        f1.zip_zip_apply(&self.k[0], &*f0, |o, k, dy| *o = k * h - dy);
+        zip2(f0, &self.y, &self.y_old, |o, a, b| *o = a - b);
+        zip2(f1, &self.k[0], &*f0, |o, k, dy| *o = k * h - dy);
         for ((o, dy), (k12, k0)) in f2
+            .as_mut_slice()
             .iter_mut()
-            .zip(f0.iter())
-            .zip(self.k[12].iter().zip(self.k[0].iter()))
+            .zip(f0.as_slice().iter())
+            .zip(self.k[12].as_slice().iter().zip(self.k[0].as_slice().iter()))
         {
             *o = dy * 2.0 - (k12 + k0) * h;
         }
         for (r, fr) in rest.iter_mut().enumerate() {
             combine_into(acc, &DOP853_DENSE.d[r], &self.k);
-            fr.zip_apply(&*acc, |o, a| *o = a * h);
+            zip1(fr, &*acc, |o, a| *o = a * h);
         }
         self.dense_ready = true;
     }
@@ -328,17 +329,18 @@ where
 
             // sc = atol + rtol max(|y|, |y_new|); e5, e3 = |e^T k / sc|^2
             for ((o, (a, r)), (yv, yn)) in sc
+                .as_mut_slice()
                 .iter_mut()
-                .zip(self.atol.iter().zip(self.rtol.iter()))
-                .zip(self.y.iter().zip(self.y_new.iter()))
+                .zip(self.atol.as_slice().iter().zip(self.rtol.as_slice().iter()))
+                .zip(self.y.as_slice().iter().zip(self.y_new.as_slice().iter()))
             {
                 *o = a + r * yv.abs().max(yn.abs());
             }
             combine_into(acc, &T.e, &self.k[..13]);
-            yi.zip_zip_apply(&*acc, &*sc, |o, e, s| *o = e / s);
+            zip2(yi, &*acc, &*sc, |o, e, s| *o = e / s);
             let e5 = norm_sq(yi);
             combine_into(acc, &DOP853_E3, &self.k[..13]);
-            yi.zip_zip_apply(&*acc, &*sc, |o, e, s| *o = e / s);
+            zip2(yi, &*acc, &*sc, |o, e, s| *o = e / s);
             let e3 = norm_sq(yi);
             let err = if e5 == 0.0 && e3 == 0.0 {
                 0.0

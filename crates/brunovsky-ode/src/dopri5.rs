@@ -4,7 +4,9 @@
 use nalgebra::allocator::Allocator;
 use nalgebra::{DVector, DefaultAllocator, Dim, OVector, SVector};
 
-use crate::driver::{Stepper, check_attempts, check_step_options, drive, eps, is_finite, norm_sq, zeros};
+use crate::driver::{
+    Stepper, check_attempts, check_step_options, drive, eps, is_finite, norm_sq, zeros, zip2,
+};
 use crate::rhs::{DynField, Field, FixedField};
 use crate::solution::{OSegment, OSolution, Stats, ntrp45};
 use crate::span::OSpan;
@@ -318,13 +320,18 @@ where
     DefaultAllocator: Allocator<D>,
 {
     let [sk, tmp, f1] = work;
-    for ((s, (a, r)), yv) in sk.iter_mut().zip(atol.iter().zip(rtol.iter())).zip(y.iter()) {
+    for ((s, (a, r)), yv) in sk
+        .as_mut_slice()
+        .iter_mut()
+        .zip(atol.as_slice().iter().zip(rtol.as_slice().iter()))
+        .zip(y.as_slice().iter())
+    {
         *s = a + r * yv.abs();
     }
     let sk = &*sk;
-    tmp.zip_zip_apply(f0, sk, |o, f, s| *o = f / s);
+    zip2(tmp, f0, sk, |o, f, s| *o = f / s);
     let dnf = norm_sq(tmp);
-    tmp.zip_zip_apply(y, sk, |o, yv, s| *o = yv / s);
+    zip2(tmp, y, sk, |o, yv, s| *o = yv / s);
     let dny = norm_sq(tmp);
     let mut h = if dnf <= 1e-10 || dny <= 1e-10 {
         1e-6
@@ -333,10 +340,15 @@ where
     };
     h = h.min(hmax);
     let dh = dir * h;
-    tmp.zip_zip_apply(y, f0, |o, yv, f| *o = yv + f * dh);
+    zip2(tmp, y, f0, |o, yv, f| *o = yv + f * dh);
     rhs.eval_into(t + dir * h, tmp, f1);
     stats.rhs_evals += 1;
-    for ((o, (a, b)), s) in tmp.iter_mut().zip(f1.iter().zip(f0.iter())).zip(sk.iter()) {
+    for ((o, (a, b)), s) in tmp
+        .as_mut_slice()
+        .iter_mut()
+        .zip(f1.as_slice().iter().zip(f0.as_slice().iter()))
+        .zip(sk.as_slice().iter())
+    {
         *o = (a - b) / s;
     }
     let der2 = norm_sq(tmp).sqrt() / h;
@@ -386,9 +398,10 @@ where
                         let mut absh = self.hmax.min(hint);
                         let r = &mut self.work[0];
                         for ((o, f), (yv, th)) in r
+                            .as_mut_slice()
                             .iter_mut()
-                            .zip(self.k[0].iter())
-                            .zip(y.iter().zip(self.threshold.iter()))
+                            .zip(self.k[0].as_slice().iter())
+                            .zip(y.as_slice().iter().zip(self.threshold.as_slice().iter()))
                         {
                             *o = f / yv.abs().max(*th);
                         }
@@ -572,10 +585,11 @@ where
             // err = absh * max_i |fe_i| / max(|y_i|, |y_new,i|, threshold_i)
             let r = &mut self.work[1];
             for (((o, f), (yv, yn)), th) in r
+                .as_mut_slice()
                 .iter_mut()
-                .zip(self.fe.iter())
-                .zip(self.y.iter().zip(self.y_new.iter()))
-                .zip(self.threshold.iter())
+                .zip(self.fe.as_slice().iter())
+                .zip(self.y.as_slice().iter().zip(self.y_new.as_slice().iter()))
+                .zip(self.threshold.as_slice().iter())
             {
                 *o = f / yv.abs().max(yn.abs()).max(*th);
             }
@@ -639,10 +653,11 @@ where
             // err = sqrt(sum_i (h fe_i / sc_i)^2 / n), sc = atol + rtol max(|y|, |y_new|)
             let r = &mut self.work[1];
             for (((o, f), (yv, yn)), (a, rt)) in r
+                .as_mut_slice()
                 .iter_mut()
-                .zip(self.fe.iter())
-                .zip(self.y.iter().zip(self.y_new.iter()))
-                .zip(self.atol.iter().zip(self.rtol.iter()))
+                .zip(self.fe.as_slice().iter())
+                .zip(self.y.as_slice().iter().zip(self.y_new.as_slice().iter()))
+                .zip(self.atol.as_slice().iter().zip(self.rtol.as_slice().iter()))
             {
                 *o = (f * hp) / (a + rt * yv.abs().max(yn.abs()));
             }

@@ -119,7 +119,7 @@ pub(crate) fn is_finite<D: Dim>(v: &OVector<f64, D>) -> bool
 where
     DefaultAllocator: Allocator<D>,
 {
-    v.iter().all(|x| x.is_finite())
+    v.as_slice().iter().all(|x| x.is_finite())
 }
 
 fn validate<D: Dim>(span: &OSpan<'_, D>, y0: &OVector<f64, D>) -> Result<(), OdeError>
@@ -318,7 +318,12 @@ pub(crate) fn combine_into<D: Dim>(acc: &mut OVector<f64, D>, w: &[f64], k: &[OV
 where
     DefaultAllocator: Allocator<D>,
 {
-    acc.fill(0.0);
+    // (nalgebra's fill unrolls for a fixed length, the slice's for a run-time one)
+    if D::try_to_usize().is_some() {
+        acc.fill(0.0);
+    } else {
+        acc.as_mut_slice().fill(0.0);
+    }
     let acc = acc.as_mut_slice();
     for (wj, kj) in w.iter().zip(k) {
         if *wj != 0.0 {
@@ -346,5 +351,32 @@ pub(crate) fn step_point<D: Dim>(
         .zip(acc.as_slice())
     {
         *o = yv + a * h;
+    }
+}
+
+/// `f(out_i, a_i)` for every component (on the contiguous slices: no stride
+/// bookkeeping for a run-time length).
+#[inline(always)]
+pub(crate) fn zip1<D: Dim>(out: &mut OVector<f64, D>, a: &OVector<f64, D>, mut f: impl FnMut(&mut f64, f64))
+where
+    DefaultAllocator: Allocator<D>,
+{
+    for (o, x) in out.as_mut_slice().iter_mut().zip(a.as_slice()) {
+        f(o, *x);
+    }
+}
+
+/// `f(out_i, a_i, b_i)` for every component.
+#[inline(always)]
+pub(crate) fn zip2<D: Dim>(
+    out: &mut OVector<f64, D>,
+    a: &OVector<f64, D>,
+    b: &OVector<f64, D>,
+    mut f: impl FnMut(&mut f64, f64, f64),
+) where
+    DefaultAllocator: Allocator<D>,
+{
+    for ((o, x), y) in out.as_mut_slice().iter_mut().zip(a.as_slice()).zip(b.as_slice()) {
+        f(o, *x, *y);
     }
 }

@@ -3,6 +3,7 @@
 use nalgebra::allocator::Allocator;
 use nalgebra::{Const, DefaultAllocator, Dim, Dyn, OVector};
 
+use crate::driver::zip1;
 use crate::tableau::DORMAND_PRINCE_45_DENSE;
 
 /// Work counters of one integration.
@@ -233,7 +234,13 @@ where
         h * (s3 - s2),
     );
     let mut out = y0.clone();
-    for (((o, a), b), c) in out.iter_mut().zip(f0.iter()).zip(y1.iter()).zip(f1.iter()) {
+    for (((o, a), b), c) in out
+        .as_mut_slice()
+        .iter_mut()
+        .zip(f0.as_slice().iter())
+        .zip(y1.iter())
+        .zip(f1.as_slice().iter())
+    {
         *o = *o * c0 + a * c1 + b * c2 + c * c3;
     }
     out
@@ -258,11 +265,11 @@ where
         let w = bi[0] * p[0] + bi[1] * p[1] + bi[2] * p[2] + bi[3] * p[3];
         if w != 0.0 {
             // acc += k_i w, in place
-            acc.zip_apply(ki, |a, x| *a += x * w);
+            zip1(&mut acc, ki, |a, x| *a += x * w);
         }
     }
     // y0 + acc h, into acc
-    acc.zip_apply(y0, |a, y| *a = y + *a * h);
+    zip1(&mut acc, y0, |a, y| *a = y + *a * h);
     acc
 }
 
