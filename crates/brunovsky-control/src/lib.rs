@@ -43,6 +43,7 @@
 mod claims;
 mod codegen;
 mod computed_torque;
+mod dyn_loop;
 mod error;
 mod feedback;
 mod io_linearization;
@@ -61,6 +62,10 @@ pub use claims::{
 pub use codegen::{CodegenOptions, Placement, SUMMARY_EXPR_CHARS, c_identifier, generate, is_c_identifier};
 pub use computed_torque::{
     ComputedTorque, TrackingRun, error_dynamics, mass_error, simulate_computed_torque, with_relative_errors,
+};
+pub use dyn_loop::{
+    DynLinearModelComparison, DynLinearizedLoop, DynLinearizingController, DynOutputReference, DynTracking,
+    compare_with_linear_model_dyn,
 };
 pub use error::ControlError;
 pub use feedback::{
@@ -88,8 +93,8 @@ pub use rmrc::{
     rmrc_run_controller, singular_values_2x2, slides,
 };
 pub use sim::{
-    ClosedLoopRun, ContinuousLoop, ControlLaw, Plant, SampledLoop, sample_instants, simulate,
-    simulate_sampled,
+    ClosedLoopRun, ContinuousLoop, ControlLaw, DynClosedLoop, DynClosedLoopRun, DynControlLaw, DynPlant,
+    Plant, SampledLoop, sample_instants, simulate, simulate_dyn, simulate_sampled,
 };
 pub use sweep::{
     Progress, RmrcPoint, RunMetrics, SCHEDULER_VARIABLES, Scheduler, Shard, ShardHeader, ShardMode,
