@@ -360,8 +360,6 @@ fn pole_sweep(
     sys: &brunovsky_lie::ControlAffine,
     h: &brunovsky_sym::Expr,
 ) -> Result<PoleSweep> {
-    use brunovsky_control::{DynLinearizedLoop, DynLinearizingController};
-    use brunovsky_ode::Integrator;
     let n = sys.n();
     let x0 = nalgebra::DVector::from_vec(args::vector_n("--x0", o.x0, n)?);
     // real or complex-conjugate poles, as `simulate` takes them
@@ -411,10 +409,12 @@ fn pole_sweep(
         brunovsky_control::par_sweep(&scales, shard, Some(&tick), |_, &scale| {
             let poles: Vec<_> = base.iter().map(|p| p * scale).collect();
             let run = || -> std::result::Result<(Option<f64>, f64, f64), String> {
-                let k = brunovsky_control::chain_gains(&poles).map_err(|e| e.to_string())?;
-                let ctrl = DynLinearizingController::new(&lin, k.as_slice()).map_err(|e| e.to_string())?;
-                let mut lp = DynLinearizedLoop::new(sys, &ctrl, None).map_err(|e| e.to_string())?;
-                let sol = s.solve_at_dyn(&mut lp, &times, &x0).map_err(|e| e.to_string())?;
+                let brunovsky_control::PlacementRun {
+                    controller: ctrl,
+                    solution: sol,
+                    peak_u,
+                } = brunovsky_control::placement_run(sys, &lin, &poles, &x0, &times, &s)
+                    .map_err(|e| e.to_string())?;
                 // 2 % settling of the output y = T_1(x) (of |T(x)|_inf when y(0) = 0)
                 let by_output = ctrl.transform(x0.as_slice())[0] != 0.0;
                 let mut z = nalgebra::DVector::zeros(n);
@@ -424,11 +424,6 @@ fn pole_sweep(
                 };
                 let z0 = size(&x0).max(f64::MIN_POSITIVE);
                 let err: Vec<f64> = sol.y.iter().map(&mut size).collect();
-                let peak_u = sol
-                    .t
-                    .iter()
-                    .zip(&sol.y)
-                    .fold(0.0f64, |m, (t, x)| m.max(lp.control(*t, x.as_slice()).abs()));
                 let settle = brunovsky_control::settling_time(&sol.t, &err, o.band * z0);
                 Ok((settle, peak_u, *err.last().unwrap_or(&f64::NAN)))
             };

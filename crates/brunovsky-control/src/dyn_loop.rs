@@ -78,7 +78,7 @@ impl DynOutputReference for SineOutput {
 /// use brunovsky_control::DynLinearizingController;
 /// use brunovsky_plants::FlexibleJoint;
 /// let sys = FlexibleJoint::default().control_affine();
-/// let ctrl = DynLinearizingController::with_poles(&sys, &sys.outputs[0], &[-1.0, -2.0, -3.0, -4.0]).unwrap();
+/// let ctrl = DynLinearizingController::with_poles(&sys, &sys.outputs()[0], &[-1.0, -2.0, -3.0, -4.0]).unwrap();
 /// assert_eq!(ctrl.n(), 4);
 /// assert_eq!(ctrl.gains().as_slice(), &[-24.0, -50.0, -35.0, -10.0]);
 /// assert!(ctrl.control(&[0.1, 0.2, 0.3, 0.4]).is_finite());
@@ -268,7 +268,7 @@ impl DynControlLaw for DynTracking<'_> {
 /// use brunovsky_plants::FlexibleJoint;
 /// use nalgebra::DVector;
 /// let sys = FlexibleJoint::default().control_affine();
-/// let ctrl = DynLinearizingController::with_poles(&sys, &sys.outputs[0], &[-1.0, -2.0, -3.0, -4.0]).unwrap();
+/// let ctrl = DynLinearizingController::with_poles(&sys, &sys.outputs()[0], &[-1.0, -2.0, -3.0, -4.0]).unwrap();
 /// let mut lp = DynLinearizedLoop::new(&sys, &ctrl, None).unwrap();
 /// let x = DVector::from_vec(vec![0.1, 0.2, 0.3, 0.4]);
 /// let mut dx = DVector::zeros(4);
@@ -466,5 +466,52 @@ pub fn compare_with_linear_model_dyn<I: Integrator>(
         max_deviation_exact,
         stats_plant: sol.stats,
         stats_model: model.stats,
+    })
+}
+
+/// One placement of a pole sweep ([`placement_run`]): the controller, the regulated loop's
+/// solution at the requested times and the peak $|u|$ over them.
+#[derive(Debug)]
+pub struct PlacementRun {
+    /// The controller with the placement's gains.
+    pub controller: DynLinearizingController,
+    /// $x(t)$ at the requested times.
+    pub solution: brunovsky_ode::DSolution,
+    /// $\max_t |u(x(t))|$ over the output times.
+    pub peak_u: f64,
+}
+
+/// The regulation run of one pole placement, as the CLI's `sweep poles` and the report's pole
+/// sweep do it: gains $k$ with $\det(sI - (A_c + B_c k^\top)) = \prod_i (s - p_i)$
+/// ([`crate::chain_gains`]), the controller on the derivation `lin` of `sys`, the fused loop
+/// integrated by `integrator` from `x0` with output at `times`, and the peak control.
+///
+/// # Errors
+/// Pole placement ([`ControlError`] from [`crate::chain_gains`]: non-conjugate poles),
+/// compilation, and the integrator's failure as [`ControlError::Ode`].
+pub fn placement_run<I: Integrator>(
+    sys: &ControlAffine,
+    lin: &FeedbackLinearization,
+    poles: &[crate::Complex64],
+    x0: &DVector<f64>,
+    times: &[f64],
+    integrator: &I,
+) -> Result<PlacementRun, ControlError> {
+    let k = crate::poles::chain_gains(poles)?;
+    let controller = DynLinearizingController::new(lin, k.as_slice())?;
+    let (solution, peak_u) = {
+        let mut lp = DynLinearizedLoop::new(sys, &controller, None)?;
+        let solution = integrator.solve_at_dyn(&mut lp, times, x0)?;
+        let peak_u = solution
+            .t
+            .iter()
+            .zip(&solution.y)
+            .fold(0.0f64, |m, (t, x)| m.max(lp.control(*t, x.as_slice()).abs()));
+        (solution, peak_u)
+    };
+    Ok(PlacementRun {
+        controller,
+        solution,
+        peak_u,
     })
 }

@@ -65,7 +65,7 @@ pub use computed_torque::{
 };
 pub use dyn_loop::{
     DynLinearModelComparison, DynLinearizedLoop, DynLinearizingController, DynOutputReference, DynTracking,
-    compare_with_linear_model_dyn,
+    PlacementRun, compare_with_linear_model_dyn, placement_run,
 };
 pub use error::ControlError;
 pub use feedback::{

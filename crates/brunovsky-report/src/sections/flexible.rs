@@ -10,8 +10,8 @@ use std::f64::consts::PI;
 use std::path::Path;
 
 use brunovsky_control::{
-    ClaimParams, ClaimValue, ClaimsFile, ControlError, Derived, FeedbackLinearizingController,
-    LinearizedLoop, Shard, chain_gains_real, check_claims, par_sweep,
+    ClaimParams, ClaimValue, ClaimsFile, Complex64, ControlError, Derived, Shard, chain_gains_real,
+    check_claims, par_sweep, placement_run,
 };
 use brunovsky_lie::{
     CompiledTuple, ControlAffine, Derivation, FeedbackLinearization, Region, lie_derivative,
@@ -837,19 +837,15 @@ fn sweep_run(
     poles: &[f64; 4],
     times: &[f64],
 ) -> Result<Option<(f64, f64)>, ControlError> {
-    let k = chain_gains_real(poles)?;
-    let ctrl = FeedbackLinearizingController::<4>::new(lin, Vector4::from_column_slice(k.as_slice()))?;
-    let mut lp = LinearizedLoop::new(sys, &ctrl, None)?;
+    let poles: Vec<Complex64> = poles.iter().map(|&p| Complex64::new(p, 0.0)).collect();
+    let x0 = nalgebra::DVector::from_column_slice(x0().as_slice());
     let integ = DormandPrince45::new(1e-6, 1e-9);
-    let Ok(sol) = integ.solve_at(&mut lp, times, &x0()) else {
-        return Ok(None);
+    let run = match placement_run(sys, lin, &poles, &x0, times, &integ) {
+        Ok(run) => run,
+        Err(ControlError::Ode(_)) => return Ok(None),
+        Err(e) => return Err(e),
     };
-    let q2: Vec<f64> = sol.y.iter().map(|x| x[1]).collect();
-    let settle = settling(&sol.t, &q2).unwrap_or(f64::NAN);
-    let peak = sol
-        .t
-        .iter()
-        .zip(&sol.y)
-        .fold(0.0, |m: f64, (t, x)| m.max(lp.control(*t, x).abs()));
-    Ok(Some((settle, peak)))
+    let q2: Vec<f64> = run.solution.y.iter().map(|x| x[1]).collect();
+    let settle = settling(&run.solution.t, &q2).unwrap_or(f64::NAN);
+    Ok(Some((settle, run.peak_u)))
 }
