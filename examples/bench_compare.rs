@@ -3,7 +3,7 @@
 //! object per line (JSON Lines) on stdout:
 //! `{"task": str, "seconds": median, "repeats": int, "samples": [..], "iters_per_sample": int, ...}`.
 //!
-//! Run: `cargo run --release --example bench_compare [-- --quick] [--only PREFIX] [--profile N]`
+//! Run: `cargo run --release --example bench_compare [-- --quick] [--only PREFIX]... [--profile N]`
 //! (`--profile N`: no timing, each selected task's work runs N times inside `profiled`, for callgrind).
 //!
 //! Tasks (the flexible joint of seed 000, default parameters, `x0 = (pi/6, pi/3, 1, 2)`,
@@ -15,8 +15,11 @@
 //!   normal-form check and the round trip) — more work than SymPy does;
 //! - `rust_compile_tuple`: compiling the tuple with the parameters folded in;
 //! - `rust_controller_{derived,derived_u,hand}_call`: one controller call `u(x)`: `derived` is
-//!   `brunovsky-control`'s generic `FeedbackLinearizingController` (on `CompiledTuple`), `derived_u`
-//!   the same `u` compiled as one program, `hand` the closed form written out;
+//!   `brunovsky-control`'s `FeedbackLinearizingController::control` (the law as one native program,
+//!   arguments on the stack, no scratch), `derived_u` the same `u` compiled by the fixture and run
+//!   on the interpreter, `hand` the closed form written out;
+//!   `rust_controller_tracking_{derived,hand}_call` the same for tracking (`tracking_control` at a
+//!   fixed reference point);
 //! - `rust_dp5_{derived,derived_u,hand}_rtol{1e-06,1e-09}`: one closed loop with `DormandPrince45`
 //!   (standard control), output at every step as `solve_ivp`, with `nfev` and the final state;
 //!   `derived` is `LinearizedLoop` (plant and controller fused into one native program);
@@ -24,6 +27,13 @@
 //!   `FeedbackLinearizingController::control` (what `LinearizedLoop` was before it became one fused
 //!   native program);
 //! - `rust_jit_compile`: Cranelift code generation of the fused closed-loop program;
+//!   `rust_jit_compile_fj_programs`: of both native programs of the documented path (the
+//!   controller's law and the fused closed loop);
+//! - `codegen_{c,rust}_{u,hand}_call`: one call of the generated controller (`brunovsky codegen
+//!   --lang c|rust`, i.e. `codegen::generate`, gains `k` above) compiled with `cc -std=c99 -O2` /
+//!   `rustc -O` into the drivers `benches/compare/codegen_driver.{c,rs}`, and of the closed form
+//!   written by hand in the same language in the same driver, over the same 1024 seeded states
+//!   (alternating samples); skipped with a note on stderr when `cc` or `rustc` is missing;
 //! - `rust_dp5_fused_rtol{1e-06,1e-09}`: the same loop with `FusedLinearizedLoop` (the regulated
 //!   closed loop `f + g (alpha + beta k^T T)` compiled from the expressions as one program);
 //! - `rust_rhs_{derived,fused,hand}_call`: one right-hand-side evaluation of the closed loop
@@ -184,11 +194,13 @@ fn run_extra(r: &RunStats, rtol: f64, atol: f64, controller: &str) -> Vec<(&'sta
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let quick = args.iter().any(|a| a == "--quick");
-    let only = args
+    // every `--only PREFIX` (repeatable): the tasks whose names start with one of them
+    let only: Vec<String> = args
         .iter()
-        .position(|a| a == "--only")
-        .and_then(|i| args.get(i + 1))
-        .cloned();
+        .zip(args.iter().skip(1))
+        .filter(|(a, _)| *a == "--only")
+        .map(|(_, p)| p.clone())
+        .collect();
     if let Some(n) = args
         .iter()
         .position(|a| a == "--profile")
@@ -197,7 +209,7 @@ fn main() {
         let n: usize = n.parse().expect("--profile N: a positive number of iterations");
         PROFILE_ITERS.set(n.max(1)).expect("set once");
     }
-    let want = |task: &str| only.as_deref().is_none_or(|p| task.starts_with(p));
+    let want = |task: &str| only.is_empty() || only.iter().any(|p| task.starts_with(p.as_str()));
     // Sample length and repeats: medians of 9 (3 with --quick) samples of >= 50 ms (20 ms).
     let (min_sample, reps) = if quick { (0.02, 3) } else { (0.05, 9) };
 
@@ -244,6 +256,26 @@ fn main() {
             reps,
         );
         emit("rust_jit_compile", &t, &[("ops", V::N(prog.n_ops() as f64))]);
+        // both native programs of the flexible joint's documented path: the controller's law
+        // (FeedbackLinearizingController::control) and the fused closed loop (LinearizedLoop)
+        let ctrl = derived_controller(&fl);
+        let law = ctrl.law_program().clone();
+        let t = measure(
+            || {
+                drop(black_box(NativeProgram::new(black_box(&law)).expect("JIT")));
+                drop(black_box(NativeProgram::new(black_box(&prog)).expect("JIT")));
+            },
+            min_sample,
+            reps,
+        );
+        emit(
+            "rust_jit_compile_fj_programs",
+            &t,
+            &[
+                ("ops", V::N((law.n_ops() + prog.n_ops()) as f64)),
+                ("law_ops", V::N(law.n_ops() as f64)),
+            ],
+        );
     }
     if want("rust_jit_compile_family") {
         // native compilation of the closed loop (LinearizedLoop's fused program) of two members
@@ -321,6 +353,12 @@ fn main() {
             emit(task, &t, &[("ops", V::N(prog.n_ops() as f64))]);
         }
     }
+    if want("codegen") {
+        match codegen_rows(&sys, quick) {
+            Ok(lines) => lines.iter().for_each(|l| println!("{l}")),
+            Err(e) => eprintln!("bench_compare: codegen rows skipped: {e}"),
+        }
+    }
     if want("rust_compile_tuple") {
         let t = measure(
             || drop(black_box(fl.compile().expect("compiles"))),
@@ -356,7 +394,7 @@ fn main() {
         );
         scale(&mut t, per);
         let what =
-            "brunovsky-control FeedbackLinearizingController::control (CompiledTuple: T, then alpha, beta)";
+            "FeedbackLinearizingController::control (u = alpha + beta (k^T T + w) as one native program)";
         emit("rust_controller_derived_call", &t, &[("what", V::S(what.into()))]);
         let mut t = measure(
             || {
@@ -386,6 +424,48 @@ fn main() {
         );
         scale(&mut t, per);
         emit("rust_controller_hand_call", &t, &[]);
+        // tracking: a fixed reference point (Y_d, y_d^(4)), the same for both
+        let (yd, ydn) = (Vector4::new(1.0, 0.5, -0.25, 0.125), 0.75);
+        for x in states.iter().take(200) {
+            let (a, b) = (plant.u_tracking(x, &yd, ydn), ctrl.tracking_control(x, &yd, ydn));
+            assert!(
+                (a - b).abs() <= 1e-9 * (1.0 + a.abs()),
+                "tracking u: hand {a}, derived {b}"
+            );
+        }
+        let mut t = measure(
+            || {
+                black_box(
+                    states
+                        .iter()
+                        .map(|x| ctrl.tracking_control(black_box(x), &yd, ydn))
+                        .sum::<f64>(),
+                );
+            },
+            min_sample,
+            reps,
+        );
+        scale(&mut t, per);
+        let what = "FeedbackLinearizingController::tracking_control (one native program over (x, w))";
+        emit(
+            "rust_controller_tracking_derived_call",
+            &t,
+            &[("what", V::S(what.into()))],
+        );
+        let mut t = measure(
+            || {
+                black_box(
+                    states
+                        .iter()
+                        .map(|x| plant.u_tracking(black_box(x), &yd, ydn))
+                        .sum::<f64>(),
+                );
+            },
+            min_sample,
+            reps,
+        );
+        scale(&mut t, per);
+        emit("rust_controller_tracking_hand_call", &t, &[]);
     }
 
     let mut fused = fused_loop(&fl);
@@ -705,4 +785,70 @@ fn process_cpu_seconds() -> Option<f64> {
 fn scale(t: &mut Timing, per: f64) {
     t.seconds /= per;
     t.samples.iter_mut().for_each(|s| *s /= per);
+}
+
+/// The generated controller of the flexible joint (gains [`fixture::GAINS`], output `x2`) in C
+/// and Rust, compiled with the drivers `benches/compare/codegen_driver.{c,rs}` (the hand-written
+/// closed form beside it) in `target/bench-compare/codegen/` and run; their JSON lines.
+fn codegen_rows(sys: &lie::ControlAffine, quick: bool) -> Result<Vec<String>, String> {
+    use brunovsky::control::{CodegenOptions, Placement, generate};
+    use brunovsky::sym::Lang;
+    use std::process::Command;
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = root.join("target/bench-compare/codegen");
+    std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let h = Expr::symbol(&sys.states[1]);
+    let gains = Placement::Gains(fixture::GAINS.to_vec());
+    let gen_src = |lang, prefix: Option<&str>| {
+        let opts = CodegenOptions {
+            lang,
+            prefix: prefix.map(str::to_string),
+        };
+        generate(sys, &h, &gains, &opts).map_err(|e| format!("codegen: {e}"))
+    };
+    let write =
+        |name: &str, text: &str| std::fs::write(dir.join(name), text).map_err(|e| format!("{name}: {e}"));
+    write("gen.c", &gen_src(Lang::C, Some("fj"))?)?;
+    write("gen.rs", &gen_src(Lang::Rust, None)?)?;
+    for d in ["codegen_driver.c", "codegen_driver.rs"] {
+        let text =
+            std::fs::read_to_string(root.join("benches/compare").join(d)).map_err(|e| format!("{d}: {e}"))?;
+        write(d, &text)?;
+    }
+    let run = |cmd: &mut Command, what: &str| -> Result<String, String> {
+        let out = cmd
+            .current_dir(&dir)
+            .output()
+            .map_err(|e| format!("{what}: {e}"))?;
+        if !out.status.success() {
+            return Err(format!(
+                "{what} failed ({}): {}",
+                out.status,
+                String::from_utf8_lossy(&out.stderr)
+            ));
+        }
+        String::from_utf8(out.stdout).map_err(|e| format!("{what}: {e}"))
+    };
+    let mut lines = Vec::new();
+    let flag: &[&str] = if quick { &["--quick"] } else { &[] };
+    run(
+        Command::new("cc").args(["-std=c99", "-O2", "-o", "driver_c", "codegen_driver.c", "-lm"]),
+        "cc -std=c99 -O2",
+    )?;
+    lines.extend(
+        run(Command::new(dir.join("driver_c")).args(flag), "driver_c")?
+            .lines()
+            .map(String::from),
+    );
+    let rustc = std::env::var("RUSTC").unwrap_or_else(|_| "rustc".into());
+    run(
+        Command::new(rustc).args(["--edition", "2021", "-O", "-o", "driver_rs", "codegen_driver.rs"]),
+        "rustc -O",
+    )?;
+    lines.extend(
+        run(Command::new(dir.join("driver_rs")).args(flag), "driver_rs")?
+            .lines()
+            .map(String::from),
+    );
+    Ok(lines)
 }

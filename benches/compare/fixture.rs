@@ -77,9 +77,9 @@ impl HandFlexJoint {
         )
     }
 
-    /// $u(x) = \alpha(x) + \beta(x)\,k^\top T(x)$, closed form by hand.
-    #[inline]
-    pub fn u(&self, x: &Vector4<f64>) -> f64 {
+    /// $(L_f^4 h, \beta, T(x))$ in closed form by hand.
+    #[inline(always)]
+    fn parts(&self, x: &Vector4<f64>) -> (f64, f64, [f64; 4]) {
         let (x1, x2, x3, x4) = (x[0], x[1], x[2], x[3]);
         let Self {
             j1,
@@ -89,7 +89,7 @@ impl HandFlexJoint {
             k,
             n,
             mgd,
-            gains,
+            ..
         } = *self;
         let (sn, c) = x2.sin_cos();
         let s = x2 - x1 / n;
@@ -104,7 +104,29 @@ impl HandFlexJoint {
         let da4 = (mgd * sn - k) / j2 + f2 * f2 / (j2 * j2);
         let lf4 = da1 * x3 + da2 * x4 + da3 * f3 + da4 * f4;
         let beta = j1 * j2 * n / k;
-        -lf4 * beta + beta * (gains[0] * x2 + gains[1] * x4 + gains[2] * f4 + gains[3] * z4)
+        (lf4, beta, [x2, x4, f4, z4])
+    }
+
+    /// $u(x) = \alpha(x) + \beta(x)\,k^\top T(x)$, closed form by hand.
+    #[inline]
+    pub fn u(&self, x: &Vector4<f64>) -> f64 {
+        let (lf4, beta, z) = self.parts(x);
+        let g = self.gains;
+        -lf4 * beta + beta * (g[0] * z[0] + g[1] * z[1] + g[2] * z[2] + g[3] * z[3])
+    }
+
+    /// Tracking, $u = \alpha(x) + \beta(x)\,\big(y_d^{(4)} + k^\top (T(x) - Y_d)\big)$, closed form
+    /// by hand.
+    #[inline]
+    pub fn u_tracking(&self, x: &Vector4<f64>, y_d: &Vector4<f64>, y_d_4: f64) -> f64 {
+        let (lf4, beta, z) = self.parts(x);
+        let g = self.gains;
+        let v = y_d_4
+            + (g[0] * (z[0] - y_d[0])
+                + g[1] * (z[1] - y_d[1])
+                + g[2] * (z[2] - y_d[2])
+                + g[3] * (z[3] - y_d[3]));
+        -lf4 * beta + beta * v
     }
 
     /// The closed loop $\dot x = f(x) + g(x) u(x)$.

@@ -1,4 +1,4 @@
-//! `cargo xtask bench-compare [--quick] [--rounds N] [--skip-python] [--out FILE]`, and
+//! `cargo xtask bench-compare [--quick] [--rounds N] [--skip-python] [--only PREFIX]... [--out FILE]`, and
 //! `cargo xtask bench-compare --scaling [--family F]... [--min-n N] [--max-n N] [--cap SECONDS]`
 //!
 //! Runs, back to back on this machine, the Python references in `benches/compare/` (SymPy derivation,
@@ -9,6 +9,13 @@
 //!
 //! With `--rounds N` the whole Python + Rust pair runs N times, alternating, and each ratio is the
 //! median of the N per-round ratios (these machines are noisy: two cores, other builds running).
+//!
+//! With `--only PREFIX` (repeatable) only the tasks whose names start with one of the prefixes run
+//! (the example's `--only`; a Python script runs when a prefix names its tasks, `sympy_derivation`
+//! or `scipy_rk45`), and the printed table lists only the rows with a measured task (the file
+//! keeps every row, the others "not measured"), e.g.
+//! `--only rust_controller --only codegen --only rust_jit` for the controller-call, generated-code
+//! and compile-time rows.
 //!
 //! With `--scaling` it runs the time-against-`n` comparison instead (`scaling.rs`: the benchmark
 //! families of `brunovsky_plants::families`, SymPy's `sympy_scaling.py` against
@@ -42,7 +49,19 @@ struct Options {
     quick: bool,
     rounds: usize,
     skip_python: bool,
+    only: Vec<String>,
     out: Option<PathBuf>,
+}
+
+impl Options {
+    /// Whether the tasks named `tag…` run under `--only` (all run without it).
+    fn wants(&self, tag: &str) -> bool {
+        self.only.is_empty()
+            || self
+                .only
+                .iter()
+                .any(|p| tag.starts_with(p.as_str()) || p.starts_with(tag))
+    }
 }
 
 fn parse_args(args: &[String]) -> Result<Options> {
@@ -50,6 +69,7 @@ fn parse_args(args: &[String]) -> Result<Options> {
         quick: false,
         rounds: 1,
         skip_python: false,
+        only: Vec::new(),
         out: None,
     };
     let mut it = args.iter();
@@ -67,13 +87,19 @@ fn parse_args(args: &[String]) -> Result<Options> {
                     .filter(|&n: &usize| n > 0)
                     .ok_or_else(|| anyhow!("--rounds {v}: expected a positive integer"))?;
             }
+            "--only" => {
+                let v = it
+                    .next()
+                    .ok_or_else(|| anyhow!("--only needs a task-name prefix (e.g. rust_controller)"))?;
+                o.only.push(v.clone());
+            }
             "--out" => {
                 let v = it.next().ok_or_else(|| anyhow!("--out needs a file path"))?;
                 o.out = Some(PathBuf::from(v));
             }
             other => bail!(
                 "unknown argument `{other}`; usage: cargo xtask bench-compare [--quick] [--rounds N] \
-                 [--skip-python] [--out FILE], or cargo xtask bench-compare --scaling [--family F]... \
+                 [--skip-python] [--only PREFIX]... [--out FILE], or cargo xtask bench-compare --scaling [--family F]... \
                  [--min-n N] [--max-n N] [--cap SECONDS] [--skip-python] [--out FILE]"
             ),
         }
@@ -110,7 +136,7 @@ fn run(root: &Path, args: &[String]) -> Result<()> {
         bail!("cargo build --release --example bench_compare failed ({status})");
     }
 
-    let python = if opts.skip_python {
+    let python = if opts.skip_python || !(opts.wants("sympy_derivation") || opts.wants("scipy_rk45")) {
         None
     } else {
         Some(bootstrap_python(&compare)?)
@@ -127,23 +153,27 @@ fn run(root: &Path, args: &[String]) -> Result<()> {
             } else {
                 ["--repeats", "3", "--expand-repeats", "5"]
             };
-            run_json_lines(
-                Command::new(py)
-                    .current_dir(&compare)
-                    .arg("sympy_derivation.py")
-                    .args(reps),
-                &mut tasks,
-            )?;
+            if opts.wants("sympy_derivation") {
+                run_json_lines(
+                    Command::new(py)
+                        .current_dir(&compare)
+                        .arg("sympy_derivation.py")
+                        .args(reps),
+                    &mut tasks,
+                )?;
+            }
             let reps = if opts.quick { "3" } else { "9" };
-            run_json_lines(
-                Command::new(py).current_dir(&compare).args([
-                    "scipy_closed_loop.py",
-                    "--check",
-                    "--repeats",
-                    reps,
-                ]),
-                &mut tasks,
-            )?;
+            if opts.wants("scipy_rk45") {
+                run_json_lines(
+                    Command::new(py).current_dir(&compare).args([
+                        "scipy_closed_loop.py",
+                        "--check",
+                        "--repeats",
+                        reps,
+                    ]),
+                    &mut tasks,
+                )?;
+            }
         }
         let mut rust = Command::new(&cargo);
         rust.current_dir(root).args([
@@ -159,13 +189,21 @@ fn run(root: &Path, args: &[String]) -> Result<()> {
         if opts.quick {
             rust.arg("--quick");
         }
+        for p in &opts.only {
+            rust.args(["--only", p]);
+        }
         run_json_lines(&mut rust, &mut tasks)?;
         rounds.push(tasks);
     }
     let load_after = load_average();
 
     let rows: Vec<Row> = COMPARISONS.iter().map(|c| evaluate(c, &rounds)).collect();
-    let table = render_table(&rows);
+    // under --only the printed table lists the measured rows; the file keeps every row
+    let shown: Vec<&Row> = rows
+        .iter()
+        .filter(|r| opts.only.is_empty() || r.num_value.is_some() || r.den_value.is_some())
+        .collect();
+    let table = render_table(&shown);
     println!("{table}");
 
     let out = opts
@@ -252,7 +290,8 @@ enum Target {
     Info,
 }
 
-/// One line of the table: `ratio = num.field / den.field`.
+/// One line of the table: `ratio = num.field / den.field`; with an empty `den` the value
+/// `num.field` itself (an absolute target, e.g. a compile time in seconds).
 struct Comparison {
     id: &'static str,
     what: &'static str,
@@ -353,6 +392,54 @@ const COMPARISONS: &[Comparison] = &[
         target: Target::AtMost(1.2),
     },
     Comparison {
+        id: "controller_call_tracking_derived_vs_hand",
+        what: "one tracking controller call u(x, Y_d, y_d^(n)): FeedbackLinearizingController::tracking_control / hand-written Rust",
+        num: "rust_controller_tracking_derived_call",
+        den: "rust_controller_tracking_hand_call",
+        field: "seconds",
+        target: Target::AtMost(1.2),
+    },
+    Comparison {
+        id: "codegen_c_vs_hand",
+        what: "one call of the generated C controller (brunovsky codegen --lang c, cc -O2) / the closed form written by hand in C, same driver",
+        num: "codegen_c_u_call",
+        den: "codegen_c_hand_call",
+        field: "seconds",
+        target: Target::AtMost(1.1),
+    },
+    Comparison {
+        id: "codegen_rust_vs_hand",
+        what: "one call of the generated Rust controller (brunovsky codegen --lang rust, rustc -O) / the closed form written by hand in Rust, same driver",
+        num: "codegen_rust_u_call",
+        den: "codegen_rust_hand_call",
+        field: "seconds",
+        target: Target::AtMost(1.1),
+    },
+    Comparison {
+        id: "codegen_rust_vs_library_hand",
+        what: "one call of the generated Rust controller (own driver) / the hand-written closed form of the bench (rust_controller_hand_call)",
+        num: "codegen_rust_u_call",
+        den: "rust_controller_hand_call",
+        field: "seconds",
+        target: Target::Info,
+    },
+    Comparison {
+        id: "jit_compile_flexible_joint",
+        what: "Cranelift compile time of the flexible joint's native programs (the controller's law u and LinearizedLoop's fused closed loop), seconds",
+        num: "rust_jit_compile_fj_programs",
+        den: "",
+        field: "seconds",
+        target: Target::AtMost(0.005),
+    },
+    Comparison {
+        id: "jit_compile_largest_family_program",
+        what: "Cranelift compile time of the largest program of the scaling family the bench derives (trig_chain n = 8, fused closed loop), seconds",
+        num: "rust_jit_compile_family_trig_chain8",
+        den: "",
+        field: "seconds",
+        target: Target::Info,
+    },
+    Comparison {
         id: "controller_call_derived_u_vs_hand",
         what: "one controller call u(x): u compiled as one program / hand-written Rust",
         num: "rust_controller_derived_u_call",
@@ -362,7 +449,7 @@ const COMPARISONS: &[Comparison] = &[
     },
     Comparison {
         id: "closed_loop_derived_vs_hand_rtol1e-6",
-        what: "10 s closed loop, rtol 1e-6: LinearizedLoop (one fused native program) / hand-written (both DP5)",
+        what: "the documented user path (LinearizedLoop::new, DormandPrince45::solve), 10 s, rtol 1e-6 / the same loop written by hand (both DP5)",
         num: "rust_dp5_derived_rtol1e-06",
         den: "rust_dp5_hand_rtol1e-06",
         field: "seconds",
@@ -370,7 +457,7 @@ const COMPARISONS: &[Comparison] = &[
     },
     Comparison {
         id: "closed_loop_derived_vs_hand_rtol1e-9",
-        what: "10 s closed loop, rtol 1e-9: LinearizedLoop (one fused native program) / hand-written (both DP5)",
+        what: "the documented user path (LinearizedLoop::new, DormandPrince45::solve), 10 s, rtol 1e-9 / the same loop written by hand (both DP5)",
         num: "rust_dp5_derived_rtol1e-09",
         den: "rust_dp5_hand_rtol1e-09",
         field: "seconds",
@@ -406,7 +493,7 @@ const COMPARISONS: &[Comparison] = &[
         num: "rust_sweep_threads1",
         den: "rust_sweep_threads2",
         field: "seconds",
-        target: Target::AtLeast(1.8),
+        target: Target::AtLeast(1.85),
     },
     Comparison {
         id: "sweep_cpu_1_vs_2_threads",
@@ -465,6 +552,9 @@ struct Row {
 }
 
 fn field_of(tasks: &Tasks, task: &str, field: &str) -> Option<f64> {
+    if task.is_empty() {
+        return Some(1.0);
+    }
     let t = tasks.get(task)?;
     match field {
         "seconds_per_rhs" => Some(t.get("seconds")?.as_f64()? / t.get("nfev")?.as_f64()?),
@@ -476,6 +566,9 @@ fn field_of(tasks: &Tasks, task: &str, field: &str) -> Option<f64> {
 /// As [`field_of`], with the fastest sample in place of the median for the time fields (the least
 /// disturbed estimate on a busy machine).
 fn field_of_min(tasks: &Tasks, task: &str, field: &str) -> Option<f64> {
+    if task.is_empty() {
+        return Some(1.0);
+    }
     let t = tasks.get(task)?;
     let fastest = || match t.get("samples")? {
         Json::Arr(a) => a.iter().filter_map(Json::as_f64).reduce(f64::min),
@@ -546,7 +639,7 @@ fn evaluate(c: &'static Comparison, rounds: &[Tasks]) -> Row {
         ratio_min,
         per_round,
         num_value: median(&nums),
-        den_value: median(&dens),
+        den_value: if c.den.is_empty() { None } else { median(&dens) },
         met,
         missing,
     }
@@ -556,6 +649,16 @@ fn target_text(t: Target) -> String {
     match t {
         Target::AtLeast(x) => format!(">= {x}"),
         Target::AtMost(x) => format!("<= {x}"),
+        Target::Within(x) => format!("1 ± {x}"),
+        Target::Info => "(info)".into(),
+    }
+}
+
+/// The target of an absolute (seconds) row.
+fn absolute_target_text(t: Target) -> String {
+    match t {
+        Target::AtLeast(x) => format!(">= {}", seconds_text(x)),
+        Target::AtMost(x) => format!("<= {}", seconds_text(x)),
         Target::Within(x) => format!("1 ± {x}"),
         Target::Info => "(info)".into(),
     }
@@ -581,7 +684,7 @@ fn seconds_text(s: f64) -> String {
     }
 }
 
-fn render_table(rows: &[Row]) -> String {
+fn render_table(rows: &[&Row]) -> String {
     let mut lines = vec![[
         "comparison".to_string(),
         "numerator".to_string(),
@@ -591,13 +694,15 @@ fn render_table(rows: &[Row]) -> String {
         "target".to_string(),
         "verdict".to_string(),
     ]];
-    let ratio_text = |r: Option<f64>| match r {
+    let ratio_text = |r: Option<f64>, absolute: bool| match r {
+        Some(x) if absolute => seconds_text(x),
         Some(x) if x >= 100.0 => format!("{x:.0}x"),
         Some(x) => format!("{x:.3}x"),
         None => "—".into(),
     };
     for r in rows {
-        let ratio = ratio_text(r.ratio);
+        let absolute = r.c.den.is_empty();
+        let ratio = ratio_text(r.ratio, absolute);
         let verdict = match (r.met, r.ratio) {
             (_, None) => format!("not measured ({})", r.missing.join(", ")),
             (Some(true), _) => "met".into(),
@@ -609,8 +714,12 @@ fn render_table(rows: &[Row]) -> String {
             value_text(r.num_value, r.c.field),
             value_text(r.den_value, r.c.field),
             ratio,
-            ratio_text(r.ratio_min),
-            target_text(r.c.target),
+            ratio_text(r.ratio_min, absolute),
+            if absolute {
+                absolute_target_text(r.c.target)
+            } else {
+                target_text(r.c.target)
+            },
             verdict,
         ]);
     }

@@ -49,9 +49,14 @@ use crate::error::ControlError;
 use crate::lyapunov::{CompiledField, bound_params};
 use crate::poles::chain_gains_real;
 
+/// Up to this many arguments $(x, w)$ of the controller's law live on the stack in
+/// [`FeedbackLinearizingController::control`]; larger systems use a per-thread buffer.
+const LAW_ARGS_ON_STACK: usize = 16;
+
 thread_local! {
-    /// Arguments and scratch of [`FeedbackLinearizingController::control`] (per thread, so the
-    /// controller is `Sync` and its calls take `&self`).
+    /// Arguments of [`FeedbackLinearizingController::control`] for systems of
+    /// [`LAW_ARGS_ON_STACK`] or more states (per thread, so the controller is `Sync` and its
+    /// calls take `&self`).
     static U_SCRATCH: RefCell<Vec<f64>> = const { RefCell::new(Vec::new()) };
 }
 
@@ -180,7 +185,10 @@ pub struct FeedbackLinearizingController<const N: usize> {
     k: SVector<f64, N>,
     /// The tuple's expressions with the parameters folded in, for fused closed loops.
     law: Arc<BoundLaw>,
-    /// $u = \alpha + \beta\,(k^\top T + w)$ over $(x, w)$ as one program.
+    /// $u = \alpha + \beta\,k^\top T$ over $x$ as one program (regulation: the state is the
+    /// argument slice, nothing copied).
+    u_reg: FastProgram,
+    /// $u = \alpha + \beta\,(k^\top T + w)$ over $(x, w)$ as one program (tracking).
     u_prog: FastProgram,
     /// The last closed loop compiled for this controller, keyed by the plant's bound field
     /// (a [`LinearizedLoop::new`] on the same plant reuses its native code).
@@ -204,7 +212,7 @@ struct BoundLaw {
 /// # Errors
 /// [`LieError::UnboundParameters`] naming the unbound ones (`what` says what needed them);
 /// [`ControlError::InvalidParameter`] for a non-finite value.
-fn param_values(
+pub(crate) fn param_values(
     params: &BTreeMap<Symbol, Option<f64>>,
     what: &str,
 ) -> Result<HashMap<Symbol, Expr>, ControlError> {
@@ -245,7 +253,7 @@ impl BoundLaw {
 }
 
 /// $u = \alpha + \beta\,(k^\top T + w)$ symbolically (`w` absent: regulation).
-fn law_expr(
+pub(crate) fn law_expr(
     t: &[Expr],
     alpha: &Expr,
     beta: &Expr,
@@ -298,6 +306,8 @@ impl<const N: usize> FeedbackLinearizingController<N> {
             });
         }
         let law = BoundLaw::new(lin)?;
+        let u_reg = law_expr(&law.t, &law.alpha, &law.beta, k.as_slice(), None)?;
+        let u_reg = FastProgram::new(compile(&[u_reg], &law.states)?);
         let w = reference_symbol();
         let u = law_expr(
             &law.t,
@@ -313,6 +323,7 @@ impl<const N: usize> FeedbackLinearizingController<N> {
             tuple: lin.compile()?,
             k,
             law: Arc::new(law),
+            u_reg,
             u_prog,
             loop_cache: Arc::new(Mutex::new(None)),
         })
@@ -346,6 +357,24 @@ impl<const N: usize> FeedbackLinearizingController<N> {
         &self.tuple
     }
 
+    /// The regulation law $u = \alpha + \beta\,k^\top T$ as one program over $x$, parameters
+    /// folded in (what [`FeedbackLinearizingController::control`] runs).
+    pub fn law_program(&self) -> &Compiled {
+        self.u_reg.program()
+    }
+
+    /// The tracking law $u = \alpha + \beta\,(k^\top T + w)$ as one program over $(x, w)$,
+    /// parameters folded in (what [`FeedbackLinearizingController::tracking_control`] runs).
+    pub fn tracking_law_program(&self) -> &Compiled {
+        self.u_prog.program()
+    }
+
+    /// The backend the laws run on ([`Backend::Native`] unless brunovsky-sym's `jit` feature is
+    /// off or the host is unsupported).
+    pub fn backend(&self) -> Backend {
+        self.u_reg.backend()
+    }
+
     /// $z = T(x)$.
     pub fn transform(&self, x: &SVector<f64, N>) -> SVector<f64, N> {
         let mut z = SVector::<f64, N>::zeros();
@@ -353,28 +382,39 @@ impl<const N: usize> FeedbackLinearizingController<N> {
         z
     }
 
-    /// $u = \alpha(x) + \beta(x)\,(k^\top T(x) + w)$ by the one-program law (per-thread
-    /// buffers, grown once per thread: no allocation per call).
+    /// $u = \alpha(x) + \beta(x)\,(k^\top T(x) + w)$ by the one-program law: the arguments
+    /// $(x, w)$ on the stack (up to [`LAW_ARGS_ON_STACK`] of them, else a per-thread buffer) and
+    /// [`FastProgram::call`], i.e. one indirect call into native code that needs no scratch. No
+    /// allocation per call.
+    #[inline]
     fn law_at(&self, x: &SVector<f64, N>, w: f64) -> f64 {
-        U_SCRATCH.with(|s| {
-            let mut s = s.borrow_mut();
-            let len = self.u_prog.scratch_len();
-            if s.len() < len + N + 1 {
-                s.resize(len + N + 1, 0.0);
-            }
-            let (args, scratch) = s.split_at_mut(N + 1);
+        let mut u = [0.0];
+        if N < LAW_ARGS_ON_STACK {
+            let mut args = [0.0; LAW_ARGS_ON_STACK];
             args[..N].copy_from_slice(x.as_slice());
             args[N] = w;
-            let mut u = [0.0];
-            self.u_prog.eval(args, &mut scratch[..len], &mut u);
-            u[0]
-        })
+            self.u_prog.call(&args[..=N], &mut u);
+        } else {
+            U_SCRATCH.with(|s| {
+                let mut s = s.borrow_mut();
+                if s.len() < N + 1 {
+                    s.resize(N + 1, 0.0);
+                }
+                s[..N].copy_from_slice(x.as_slice());
+                s[N] = w;
+                self.u_prog.call(&s[..=N], &mut u);
+            });
+        }
+        u[0]
     }
 
     /// Regulation: $u = \alpha(x) + \beta(x)\,k^\top T(x)$, evaluated as one compiled
-    /// program (native code when available).
+    /// program over $x$ (native code when available: one indirect call, no scratch, no copy).
+    #[inline]
     pub fn control(&self, x: &SVector<f64, N>) -> f64 {
-        self.law_at(x, 0.0)
+        let mut u = [0.0];
+        self.u_reg.call(x.as_slice(), &mut u);
+        u[0]
     }
 
     /// Tracking: $u = \alpha(x) + \beta(x)\,\big(y_d^{(N)} + k^\top (T(x) - Y_d)\big)$,
@@ -512,24 +552,6 @@ impl<const N: usize> Rhs<N> for FusedLinearizedLoop<N> {
     }
 }
 
-/// The compiled plant $f(x) + g(x) u$ of a single-input system with `N` states.
-///
-/// # Errors
-/// [`ControlError::Shape`] when `sys` does not have `N` states and one input;
-/// parameter and compilation errors.
-pub(crate) fn single_input_plant<const N: usize>(
-    sys: &ControlAffine,
-) -> Result<AffineDynamics, ControlError> {
-    if sys.n() != N || sys.m() != 1 {
-        return Err(ControlError::Shape {
-            what: format!("system `{}`", sys.name),
-            expected: format!("{N} states and 1 input"),
-            got: format!("{} states and {} inputs", sys.n(), sys.m()),
-        });
-    }
-    AffineDynamics::new(sys)
-}
-
 /// The closed loop $\dot x = f(x) + g(x)\,u(t, x)$ with the feedback-linearizing
 /// controller, as a brunovsky-ode right-hand side (no allocation per call).
 ///
@@ -566,20 +588,22 @@ pub struct LinearizedLoop<'a, const N: usize> {
 }
 
 /// The input symbol $w$ of the fused loop (a name no parsed system can use).
-fn reference_symbol() -> Symbol {
+pub(crate) fn reference_symbol() -> Symbol {
     Symbol::new("w#reference")
 }
 
-/// The fused closed-loop program of `sys` under `ctrl` over $(x, w)$ (module docs), cached in
-/// the controller per plant.
-fn fused_loop_program<const N: usize>(
+/// The plant's $f$ and $g$ (first input) with its parameters folded in.
+///
+/// # Errors
+/// [`ControlError::Shape`] when `sys` does not have `n` states and one input; parameter errors.
+pub(crate) fn bound_single_input_plant(
     sys: &ControlAffine,
-    ctrl: &FeedbackLinearizingController<N>,
-) -> Result<FastProgram, ControlError> {
-    if sys.n() != N || sys.m() != 1 {
+    n: usize,
+) -> Result<(Vec<Expr>, Vec<Expr>), ControlError> {
+    if sys.n() != n || sys.m() != 1 {
         return Err(ControlError::Shape {
             what: format!("system `{}`", sys.name),
-            expected: format!("{N} states and 1 input"),
+            expected: format!("{n} states and 1 input"),
             got: format!("{} states and {} inputs", sys.n(), sys.m()),
         });
     }
@@ -593,8 +617,63 @@ fn fused_loop_program<const N: usize>(
         })?;
         plant_values.insert(p.clone(), e);
     }
-    let mut key: Vec<Expr> = sys.f.iter().map(|e| e.subs(&plant_values)).collect();
-    key.extend(sys.g[0].iter().map(|e| e.subs(&plant_values)));
+    let f = sys.f.iter().map(|e| e.subs(&plant_values)).collect();
+    let g = sys.g[0].iter().map(|e| e.subs(&plant_values)).collect();
+    Ok((f, g))
+}
+
+/// The closed loop $\dot x = f(x) + g(x)\,u$ as one program over $(x, w)$ (`states`, then the
+/// reference input $w$), with `u` (an expression of the states and $w$) computed once as a let:
+/// $g u$ must not simplify ($x_1 \cdot (1/x_1)\,v$ is not $v$ where the controller's $u$ is
+/// infinite), only share subexpressions with $f$ and $g$.
+pub(crate) fn closed_loop_program(
+    f: &[Expr],
+    g: &[Expr],
+    u: Expr,
+    states: &[Symbol],
+) -> Result<FastProgram, ControlError> {
+    let u_sym = Symbol::new("u#control");
+    let field: Vec<Expr> = f
+        .iter()
+        .zip(g)
+        .map(|(f, g)| f + &(g * Expr::symbol(&u_sym)))
+        .collect();
+    let mut inputs = states.to_vec();
+    inputs.push(reference_symbol());
+    Ok(FastProgram::new(compile_with_lets(
+        &[(u_sym, u)],
+        &field,
+        &inputs,
+    )?))
+}
+
+/// `e` with the symbols `from[i]` renamed to `to[i]` (the controller's states to the plant's,
+/// position by position).
+pub(crate) fn rename_states(from: &[Symbol], to: &[Symbol]) -> impl Fn(&Expr) -> Expr {
+    let rename: HashMap<Symbol, Expr> = from
+        .iter()
+        .zip(to)
+        .filter(|(a, b)| a != b)
+        .map(|(a, b)| (a.clone(), Expr::symbol(b)))
+        .collect();
+    move |e: &Expr| {
+        if rename.is_empty() {
+            e.clone()
+        } else {
+            e.subs(&rename)
+        }
+    }
+}
+
+/// The fused closed-loop program of `sys` under `ctrl` over $(x, w)$ (module docs), cached in
+/// the controller per plant.
+fn fused_loop_program<const N: usize>(
+    sys: &ControlAffine,
+    ctrl: &FeedbackLinearizingController<N>,
+) -> Result<FastProgram, ControlError> {
+    let (f, g) = bound_single_input_plant(sys, N)?;
+    let mut key: Vec<Expr> = f;
+    key.extend(g);
     key.extend(sys.states.iter().map(Expr::symbol));
     let mut cache = ctrl.loop_cache.lock().unwrap_or_else(|p| p.into_inner());
     if let Some((k, prog)) = cache.as_ref()
@@ -604,32 +683,11 @@ fn fused_loop_program<const N: usize>(
     }
     let law = &ctrl.law;
     // the controller's states are the plant's, position by position
-    let rename: HashMap<Symbol, Expr> = law
-        .states
-        .iter()
-        .zip(&sys.states)
-        .filter(|(a, b)| a != b)
-        .map(|(a, b)| (a.clone(), Expr::symbol(b)))
-        .collect();
-    let re = |e: &Expr| {
-        if rename.is_empty() {
-            e.clone()
-        } else {
-            e.subs(&rename)
-        }
-    };
-    let t: Vec<Expr> = law.t.iter().map(re).collect();
+    let re = rename_states(&law.states, &sys.states);
+    let t: Vec<Expr> = law.t.iter().map(&re).collect();
     let w = Expr::symbol(&reference_symbol());
     let u = law_expr(&t, &re(&law.alpha), &re(&law.beta), ctrl.k.as_slice(), Some(&w))?;
-    // u is a let, not substituted: g u must not simplify (x1 * (1/x1) v is not v where the
-    // controller's u is infinite), only share subexpressions with f and g
-    let u_sym = Symbol::new("u#control");
-    let field: Vec<Expr> = (0..N)
-        .map(|i| &key[i] + &(&key[N + i] * Expr::symbol(&u_sym)))
-        .collect();
-    let mut inputs = sys.states.clone();
-    inputs.push(reference_symbol());
-    let prog = FastProgram::new(compile_with_lets(&[(u_sym, u)], &field, &inputs)?);
+    let prog = closed_loop_program(&key[..N], &key[N..2 * N], u, &sys.states)?;
     *cache = Some((key, prog.clone()));
     Ok(prog)
 }

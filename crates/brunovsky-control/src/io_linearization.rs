@@ -44,26 +44,36 @@ use std::collections::BTreeMap;
 
 use brunovsky_lie::{ControlAffine, LieError, RankTolerance, RelativeDegree, ZeroDynamics, relative_degree};
 use brunovsky_ode::{Integrator, Rhs, Stats};
-use brunovsky_sym::{Compiled, Expr, Symbol, compile};
+use brunovsky_sym::{Backend, Evaluate, Expr, FastProgram, Symbol, compile};
 use nalgebra::SVector;
 
 use crate::error::ControlError;
-use crate::feedback::{AffineDynamics, OutputReference, single_input_plant};
-use crate::lyapunov::{Equilibrium, bound_params, linearize_at};
+use crate::feedback::{
+    OutputReference, bound_single_input_plant, closed_loop_program, law_expr, param_values, reference_symbol,
+    rename_states,
+};
+use crate::lyapunov::{Equilibrium, linearize_at};
 use crate::poles::chain_gains_real;
 
 thread_local! {
+    /// Arguments and outputs of the controller's programs (per thread, sized once).
     static SCRATCH: RefCell<Vec<f64>> = const { RefCell::new(Vec::new()) };
 }
 
 /// The input-output linearizing controller of an output with relative degree
 /// `R` of a system with `N` states (module docs). Evaluation takes `&self`
-/// and allocates nothing per call (a per-thread scratch buffer, sized once).
+/// and allocates nothing per call (a per-thread buffer, sized once); it runs as native code
+/// ([`brunovsky_sym::FastProgram`]; the interpreter when brunovsky-sym's `jit` feature is off),
+/// the parameters folded in as constants.
 #[derive(Debug, Clone)]
 pub struct IoLinearizingController<const N: usize, const R: usize> {
-    /// outputs: xi_1..xi_R, a, b; inputs: states ++ bound params
-    prog: Compiled,
-    params: Vec<f64>,
+    /// outputs: xi_1..xi_R, a, b; inputs: the states
+    prog: FastProgram,
+    /// $u = a + b\,(k^\top \xi + w)$ over (states, w)
+    u_prog: FastProgram,
+    /// the states and the law $u$ over (states, w), for closed loops ([`IoLoop`])
+    states: Vec<Symbol>,
+    u_law: Expr,
     k: SVector<f64, R>,
     relative_degree: RelativeDegree,
     zero_dynamics: Option<ZeroDynamics>,
@@ -111,15 +121,20 @@ impl<const N: usize, const R: usize> IoLinearizingController<N, R> {
                 got: format!("r = {}", rd.r),
             });
         }
-        let (pnames, pvalues) = bound_params(sys, "input-output linearization")?;
+        let values = param_values(&sys.params, "input-output linearization")?;
         let a = (-(rd.lf[R].checked_div(&rd.leading)?)).simplify();
         let b = Expr::one().checked_div(&rd.leading)?.simplify();
-        let mut outs: Vec<Expr> = rd.lf[..R].to_vec();
-        outs.push(a.clone());
-        outs.push(b.clone());
-        let mut inputs = sys.states.clone();
-        inputs.extend(pnames);
-        let prog = compile(&outs, &inputs)?;
+        let xi: Vec<Expr> = rd.lf[..R].iter().map(|e| e.subs(&values)).collect();
+        let (a_bound, b_bound) = (a.subs(&values), b.subs(&values));
+        let mut outs = xi.clone();
+        outs.push(a_bound.clone());
+        outs.push(b_bound.clone());
+        let prog = FastProgram::new(compile(&outs, &sys.states)?);
+        let w = Expr::symbol(&reference_symbol());
+        let u_law = law_expr(&xi, &a_bound, &b_bound, k.as_slice(), Some(&w))?;
+        let mut u_inputs = sys.states.clone();
+        u_inputs.push(reference_symbol());
+        let u_prog = FastProgram::new(compile(std::slice::from_ref(&u_law), &u_inputs)?);
         let zero_dynamics = if R < N {
             let values: BTreeMap<Symbol, f64> = sys
                 .params
@@ -132,7 +147,9 @@ impl<const N: usize, const R: usize> IoLinearizingController<N, R> {
         };
         Ok(Self {
             prog,
-            params: pvalues,
+            u_prog,
+            states: sys.states.clone(),
+            u_law,
             k,
             relative_degree: rd,
             zero_dynamics,
@@ -195,26 +212,39 @@ impl<const N: usize, const R: usize> IoLinearizingController<N, R> {
 
     /// $(\xi(x), a(x), b(x))$ in one compiled pass.
     pub fn evaluate(&self, x: &SVector<f64, N>) -> (SVector<f64, R>, f64, f64) {
-        let ni = N + self.params.len();
-        let no = R + 2;
-        let ws = self.prog.workspace_len();
         SCRATCH.with(|s| {
             let mut s = s.borrow_mut();
-            if s.len() < ni + ws + no {
-                s.resize(ni + ws + no, 0.0);
+            if s.len() < R + 2 {
+                s.resize(R + 2, 0.0);
             }
-            let (args, rest) = s.split_at_mut(ni);
-            let (w, rest) = rest.split_at_mut(ws);
-            let out = &mut rest[..no];
-            args[..N].copy_from_slice(x.as_slice());
-            args[N..].copy_from_slice(&self.params);
-            self.prog.eval(args, w, out);
+            let out = &mut s[..R + 2];
+            self.prog.call(x.as_slice(), out);
             (
                 SVector::<f64, R>::from_column_slice(&out[..R]),
                 out[R],
                 out[R + 1],
             )
         })
+    }
+
+    /// $u = a(x) + b(x)\,(k^\top \xi(x) + w)$ by one compiled program.
+    fn law_at(&self, x: &SVector<f64, N>, w: f64) -> f64 {
+        SCRATCH.with(|s| {
+            let mut s = s.borrow_mut();
+            if s.len() < N + 1 {
+                s.resize(N + 1, 0.0);
+            }
+            s[..N].copy_from_slice(x.as_slice());
+            s[N] = w;
+            let mut u = [0.0];
+            self.u_prog.call(&s[..=N], &mut u);
+            u[0]
+        })
+    }
+
+    /// The backend the controller's programs run on.
+    pub fn backend(&self) -> Backend {
+        self.u_prog.backend()
     }
 
     /// $\xi = (y, \dot y, \dots, y^{(r-1)})$ as functions of $x$.
@@ -227,16 +257,15 @@ impl<const N: usize, const R: usize> IoLinearizingController<N, R> {
         self.evaluate(x).0[0]
     }
 
-    /// Regulation to $y = 0$: $u = a(x) + b(x)\,k^\top \xi(x)$.
+    /// Regulation to $y = 0$: $u = a(x) + b(x)\,k^\top \xi(x)$, one compiled program.
     pub fn control(&self, x: &SVector<f64, N>) -> f64 {
-        let (xi, a, b) = self.evaluate(x);
-        a + b * self.k.dot(&xi)
+        self.law_at(x, 0.0)
     }
 
-    /// Tracking: $u = a(x) + b(x)\,\big(y_d^{(r)} + k^\top(\xi(x) - Y_d)\big)$.
+    /// Tracking: $u = a(x) + b(x)\,\big(y_d^{(r)} + k^\top(\xi(x) - Y_d)\big)$, evaluated as
+    /// $a + b\,(k^\top \xi(x) + w)$ with $w = y_d^{(r)} - k^\top Y_d$ by one compiled program.
     pub fn tracking_control(&self, x: &SVector<f64, N>, y_d: &SVector<f64, R>, y_d_r: f64) -> f64 {
-        let (xi, a, b) = self.evaluate(x);
-        a + b * (y_d_r + self.k.dot(&(xi - y_d)))
+        self.law_at(x, y_d_r - self.k.dot(y_d))
     }
 
     /// Lyapunov's indirect method on the zero dynamics $\dot\eta = q(0, \eta)$ at
@@ -276,9 +305,17 @@ impl<const N: usize, const R: usize> IoLinearizingController<N, R> {
 }
 
 /// The closed loop $\dot x = f(x) + g(x)\,u$ under an input-output linearizing
-/// controller, regulating ($y \to 0$) or tracking $y_d$.
+/// controller, regulating ($y \to 0$) or tracking $y_d$: one compiled program per right-hand
+/// side over $(x, w)$, $u = a(x) + b(x)\,(k^\top \xi(x) + w)$ computed once inside it (as
+/// [`crate::feedback::LinearizedLoop`]), $w = 0$ or $y_d^{(r)} - k^\top Y_d$, run as native code
+/// when available ([`IoLoop::backend`]). The plant `sys` may differ from the controller's system
+/// (model mismatch): its own parameters are folded into $f, g$, and the $i$-th state of the
+/// controller is the $i$-th state of `sys`.
 pub struct IoLoop<'a, const N: usize, const R: usize> {
-    plant: AffineDynamics,
+    prog: FastProgram,
+    /// $(x, w)$
+    args: Vec<f64>,
+    scratch: Vec<f64>,
     ctrl: &'a IoLinearizingController<N, R>,
     reference: Option<&'a dyn OutputReference<R>>,
 }
@@ -294,14 +331,20 @@ impl<'a, const N: usize, const R: usize> IoLoop<'a, N, R> {
         ctrl: &'a IoLinearizingController<N, R>,
         reference: Option<&'a dyn OutputReference<R>>,
     ) -> Result<Self, ControlError> {
+        let (f, g) = bound_single_input_plant(sys, N)?;
+        let u = rename_states(&ctrl.states, &sys.states)(&ctrl.u_law);
+        let prog = closed_loop_program(&f, &g, u, &sys.states)?;
         Ok(Self {
-            plant: single_input_plant::<N>(sys)?,
+            args: vec![0.0; N + 1],
+            scratch: vec![0.0; prog.scratch_len()],
+            prog,
             ctrl,
             reference,
         })
     }
 
-    /// The control at `(t, x)`.
+    /// The control at `(t, x)` ([`IoLinearizingController::control`] or
+    /// [`IoLinearizingController::tracking_control`]).
     pub fn control(&self, t: f64, x: &SVector<f64, N>) -> f64 {
         match self.reference {
             None => self.ctrl.control(x),
@@ -311,13 +354,25 @@ impl<'a, const N: usize, const R: usize> IoLoop<'a, N, R> {
             }
         }
     }
+
+    /// The backend the fused program runs on.
+    pub fn backend(&self) -> Backend {
+        self.prog.backend()
+    }
 }
 
 impl<const N: usize, const R: usize> Rhs<N> for IoLoop<'_, N, R> {
     fn eval(&mut self, t: f64, x: &SVector<f64, N>) -> SVector<f64, N> {
-        let u = self.control(t, x);
+        self.args[..N].copy_from_slice(x.as_slice());
+        self.args[N] = match self.reference {
+            None => 0.0,
+            Some(r) => {
+                let (yd, ydr) = r.eval(t);
+                ydr - self.ctrl.k.dot(&yd)
+            }
+        };
         let mut out = SVector::<f64, N>::zeros();
-        self.plant.eval(x.as_slice(), &[u], out.as_mut_slice());
+        self.prog.eval(&self.args, &mut self.scratch, out.as_mut_slice());
         out
     }
 }

@@ -37,4 +37,5 @@ pub mod sim;
 pub mod sweep;
 pub mod trajectory;
 
+pub use codegen::{CodegenOptions, Placement, generate};
 pub use error::ControlError;

@@ -92,64 +92,19 @@ fn schema_v1(s: &mut Section, json: &J) {
     if json.get("quick").and_then(J::as_bool) == Some(true) {
         s.note("These figures come from a `--quick` run (fewer repeats): treat them as indicative.");
     }
-    let mut t = Table::new(
-        "bench-compare",
-        "Benchmark ratios (from `cargo xtask bench-compare`)",
-        &["comparison", "ratio", "target", "met", "numerator", "denominator"],
-    );
-    let num = |v: Option<&J>| v.and_then(J::as_f64);
     let comps = json
         .get("comparisons")
         .and_then(J::as_array)
         .map(Vec::as_slice)
         .unwrap_or_default();
+    let columns = ["comparison", "ratio", "target", "met", "numerator", "denominator"];
+    let mut t = Table::new(
+        "bench-compare",
+        "Benchmark ratios (from `cargo xtask bench-compare`)",
+        &columns,
+    );
     for c in comps {
-        let field = c.get("field").map(scalar).unwrap_or_default();
-        let side = |task: &str, value: &str| {
-            let v = num(c.get(value)).map_or("missing".to_string(), |x| crate::model::fmt_sci(x, 4));
-            format!("{} = {v} {field}", c.get(task).map(scalar).unwrap_or_default())
-        };
-        let target = match c.get("target") {
-            Some(tg) => {
-                let bound = num(tg.get("bound"));
-                match (tg.get("kind").and_then(J::as_str), bound) {
-                    (Some("at_least"), Some(b)) => format!(">= {b}"),
-                    (Some("at_most"), Some(b)) => format!("<= {b}"),
-                    (Some("within"), Some(b)) => format!("|ratio - 1| <= {b}"),
-                    (Some("info"), _) => "info".to_string(),
-                    (k, b) => format!(
-                        "{} {}",
-                        k.unwrap_or("?"),
-                        b.map_or(String::new(), |b| b.to_string())
-                    ),
-                }
-            }
-            None => String::new(),
-        };
-        let met = match c.get("met") {
-            Some(J::Bool(true)) => "yes",
-            Some(J::Bool(false)) => "no",
-            _ => "-",
-        };
-        let mut missing = c
-            .get("missing_tasks")
-            .and_then(J::as_array)
-            .map(Vec::len)
-            .unwrap_or(0);
-        if num(c.get("ratio")).is_none() {
-            missing = missing.max(1);
-        }
-        t.row(vec![
-            Cell::text(c.get("what").map(scalar).unwrap_or_default()),
-            num(c.get("ratio")).map_or(
-                Cell::text(if missing > 0 { "not measured" } else { "" }),
-                ratio_cell,
-            ),
-            Cell::text(target),
-            Cell::text(met),
-            Cell::code(side("numerator_task", "numerator")),
-            Cell::code(side("denominator_task", "denominator")),
-        ]);
+        t.row(comparison_cells(c));
     }
     let (met, unmet) = comps.iter().fold((0, 0), |(a, b), c| match c.get("met") {
         Some(J::Bool(true)) => (a + 1, b),
@@ -160,6 +115,124 @@ fn schema_v1(s: &mut Section, json: &J) {
         "{met} targets met, {unmet} not met; the other rows are for information."
     ));
     s.table(t);
+
+    // the targets of native-speed evaluation and generated code, one row each
+    let id_of = |c: &J| c.get("id").and_then(J::as_str).unwrap_or_default().to_string();
+    let native: Vec<&J> = NATIVE_SPEED_ROWS
+        .iter()
+        .filter_map(|id| comps.iter().find(|c| id_of(c) == *id))
+        .collect();
+    if !native.is_empty() {
+        s.prose(
+            "Native-speed evaluation and generated code: the documented user path \
+             (`FeedbackLinearizingController`, `LinearizedLoop::new`, `DormandPrince45::solve`) against SciPy and \
+             against the same loop written by hand, one controller call against the closed form written by hand, \
+             the Cranelift compile time, the two-thread sweep, and the controllers `brunovsky codegen` emits \
+             (compiled with `cc -O2` / `rustc -O`) against the closed form written by hand in the same language. \
+             Compile times are absolute (seconds, no denominator).",
+        );
+        let mut t = Table::new(
+            "bench-compare-native",
+            "Native-speed and generated-code targets (rows of the table above)",
+            &columns,
+        );
+        for c in native {
+            t.row(comparison_cells(c));
+        }
+        s.table(t);
+    }
+}
+
+/// The rows of the native-speed table, by comparison id (`xtask/src/bench_compare.rs`).
+const NATIVE_SPEED_ROWS: &[&str] = &[
+    "user_path_vs_scipy_hand_rtol1e-6",
+    "user_path_vs_scipy_hand_rtol1e-9",
+    "closed_loop_derived_vs_hand_rtol1e-6",
+    "closed_loop_derived_vs_hand_rtol1e-9",
+    "controller_call_derived_vs_hand",
+    "controller_call_tracking_derived_vs_hand",
+    "jit_compile_flexible_joint",
+    "jit_compile_largest_family_program",
+    "sweep_1_vs_2_threads",
+    "codegen_c_vs_hand",
+    "codegen_rust_vs_hand",
+];
+
+/// Seconds with a unit (`1.05 ms`).
+fn seconds_text(x: f64) -> String {
+    if x >= 1.0 {
+        format!("{x:.3} s")
+    } else if x >= 1e-3 {
+        format!("{:.3} ms", x * 1e3)
+    } else if x >= 1e-6 {
+        format!("{:.3} µs", x * 1e6)
+    } else {
+        format!("{:.2} ns", x * 1e9)
+    }
+}
+
+/// The cells of one comparison: what, ratio (or, for an absolute row without a denominator task,
+/// the value in seconds), target, met, numerator, denominator.
+fn comparison_cells(c: &J) -> Vec<Cell> {
+    let num = |v: Option<&J>| v.and_then(J::as_f64);
+    let field = c.get("field").map(scalar).unwrap_or_default();
+    let absolute = c
+        .get("denominator_task")
+        .map(scalar)
+        .is_some_and(|d| d.is_empty())
+        && field == "seconds";
+    let side = |task: &str, value: &str| {
+        let v = num(c.get(value)).map_or("missing".to_string(), |x| crate::model::fmt_sci(x, 4));
+        format!("{} = {v} {field}", c.get(task).map(scalar).unwrap_or_default())
+    };
+    let bound_text = |b: f64| if absolute { seconds_text(b) } else { b.to_string() };
+    let target = match c.get("target") {
+        Some(tg) => {
+            let bound = num(tg.get("bound"));
+            match (tg.get("kind").and_then(J::as_str), bound) {
+                (Some("at_least"), Some(b)) => format!(">= {}", bound_text(b)),
+                (Some("at_most"), Some(b)) => format!("<= {}", bound_text(b)),
+                (Some("within"), Some(b)) => format!("|ratio - 1| <= {b}"),
+                (Some("info"), _) => "info".to_string(),
+                (k, b) => format!(
+                    "{} {}",
+                    k.unwrap_or("?"),
+                    b.map_or(String::new(), |b| b.to_string())
+                ),
+            }
+        }
+        None => String::new(),
+    };
+    let met = match c.get("met") {
+        Some(J::Bool(true)) => "yes",
+        Some(J::Bool(false)) => "no",
+        _ => "-",
+    };
+    let mut missing = c
+        .get("missing_tasks")
+        .and_then(J::as_array)
+        .map(Vec::len)
+        .unwrap_or(0);
+    if num(c.get("ratio")).is_none() {
+        missing = missing.max(1);
+    }
+    let ratio = match num(c.get("ratio")) {
+        None => Cell::text(if missing > 0 { "not measured" } else { "" }),
+        Some(r) if absolute => Cell::text(seconds_text(r)),
+        Some(r) => ratio_cell(r),
+    };
+    vec![
+        Cell::text(c.get("what").map(scalar).unwrap_or_default()),
+        ratio,
+        Cell::text(target),
+        Cell::text(met),
+        Cell::code(side("numerator_task", "numerator")),
+        if absolute {
+            Cell::text("-")
+        } else {
+            Cell::code(side("denominator_task", "denominator"))
+        },
+    ]
 }
 
 /// A ratio with three or four significant digits, in fixed notation where that reads well.
@@ -464,6 +537,39 @@ mod tests {
         assert_eq!(t.rows[0][2].to_text(), ">= 1.5");
         assert_eq!(t.rows[0][3].to_text(), "yes");
         assert_eq!(t.rows[1][1].to_text(), "not measured");
+    }
+
+    #[test]
+    fn native_speed_rows_get_their_own_table_and_absolute_rows_read_in_seconds() {
+        let j: J = serde_json::json!({
+            "schema": "brunovsky-bench-compare/1", "command": "cargo xtask bench-compare", "quick": true, "rounds": 1,
+            "comparisons": [
+                {"id": "derivation_vs_sympy_simplify", "what": "d", "numerator_task": "n", "denominator_task": "d",
+                 "field": "seconds", "numerator": 3.0, "denominator": 1.0, "ratio": 3.0,
+                 "target": {"kind": "at_least", "bound": 300.0}, "met": false},
+                {"id": "jit_compile_flexible_joint", "what": "compile", "numerator_task": "rust_jit_compile_fj_programs",
+                 "denominator_task": "", "field": "seconds", "numerator": 0.00105, "denominator": null,
+                 "ratio": 0.00105, "target": {"kind": "at_most", "bound": 0.005}, "met": true},
+                {"id": "codegen_c_vs_hand", "what": "c", "numerator_task": "codegen_c_u_call",
+                 "denominator_task": "codegen_c_hand_call", "field": "seconds", "numerator": 2.2e-8,
+                 "denominator": 2.0e-8, "ratio": 1.1, "target": {"kind": "at_most", "bound": 1.1}, "met": true}
+            ]
+        });
+        let mut s = Section::new("performance", "Performance");
+        schema_v1(&mut s, &j);
+        let all = s.tables().find(|t| t.id == "bench-compare").unwrap();
+        assert_eq!(all.rows.len(), 3);
+        let native = s.tables().find(|t| t.id == "bench-compare-native").unwrap();
+        assert_eq!(
+            native.rows.len(),
+            2,
+            "only the native-speed rows, in NATIVE_SPEED_ROWS order"
+        );
+        assert_eq!(native.rows[0][1].to_text(), "1.050 ms");
+        assert_eq!(native.rows[0][2].to_text(), "<= 5.000 ms");
+        assert_eq!(native.rows[0][5].to_text(), "-");
+        assert_eq!(native.rows[1][1].to_text(), "1.10");
+        assert_eq!(native.rows[1][2].to_text(), "<= 1.1");
     }
 
     #[test]

@@ -36,6 +36,16 @@
 //! 4. *The `transmute`* turns the finalized code address of a function declared with the signature
 //!    above into a function pointer of that signature (`extern "C"` = the module's default
 //!    calling convention on the host, which is what `make_signature` uses).
+//! 5. *No scratch for one chunk.* A program of one chunk stores no register to the scratch (no
+//!    later chunk reads one) and loads none from it (every register it reads is an input or
+//!    defined earlier in the same function), so [`NativeProgram::eval_without_scratch`] passes a
+//!    dangling, never dereferenced scratch pointer; it refuses (panics on) programs of several
+//!    chunks.
+//! 6. *[`Direct`]* is a copy of the function pointer of a one-chunk program with its input and
+//!    output counts; it is created only by [`NativeProgram::direct`] and kept only inside the
+//!    [`super::FastProgram`] that also holds that `NativeProgram` (so the code stays alive,
+//!    argument 2), and its `call` checks the two lengths before the call (argument 1, with the
+//!    dangling scratch of argument 5).
 #![allow(unsafe_code)]
 
 use std::collections::HashMap;
@@ -78,9 +88,11 @@ extern "C" fn shim_ln(x: f64) -> f64 {
 extern "C" fn shim_powf(x: f64, e: f64) -> f64 {
     x.powf(e)
 }
-/// `(out[0], out[1]) = x.sin_cos()` (safety argument 3).
+/// `(out[0], out[1]) = x.sin_cos()` (safety argument 3): on its own, like the interpreter's
+/// out-of-line `sin_cos`, so both become the same single libm `sincos` call (same bits; no second
+/// call layer in the generated code's path).
 extern "C" fn shim_sin_cos(x: f64, out: *mut f64) {
-    let (s, c) = super::interp::sin_cos(x);
+    let (s, c) = x.sin_cos();
     // SAFETY: `out` points to the 16-byte, 8-aligned stack slot of the caller (argument 3).
     unsafe {
         out.write(s);
@@ -226,11 +238,12 @@ impl NativeProgram {
             sig.params.push(AbiParam::new(ptr));
         }
 
-        let n_chunks = prog.ops.len().div_ceil(CHUNK_OPS).max(1);
+        let ops = calls_first(&prog.ops);
+        let n_chunks = ops.len().div_ceil(CHUNK_OPS).max(1);
         let chunk_of = |i: usize| i / CHUNK_OPS;
         // the last chunk reading each register (outputs are read by the last chunk)
         let mut last_read = vec![0usize; prog.n_regs];
-        for (i, op) in prog.ops.iter().enumerate() {
+        for (i, op) in ops.iter().enumerate() {
             for_each_read(op, |r| last_read[r as usize] = chunk_of(i));
         }
         for &r in &prog.outputs {
@@ -261,10 +274,11 @@ impl NativeProgram {
                     scratch: params[1],
                     refs: HashMap::new(),
                     ptr,
+                    loaded: Vec::new(),
                 };
                 let lo = c * CHUNK_OPS;
-                let hi = ((c + 1) * CHUNK_OPS).min(prog.ops.len());
-                for op in &prog.ops[lo..hi] {
+                let hi = ((c + 1) * CHUNK_OPS).min(ops.len());
+                for op in &ops[lo..hi] {
                     em.op(op, &shims, &mut module);
                     for_each_write(op, |r| {
                         if last_read[r as usize] > c {
@@ -317,6 +331,52 @@ impl NativeProgram {
     pub fn n_chunks(&self) -> usize {
         self.chunks.len()
     }
+
+    /// Whether [`NativeProgram::eval_without_scratch`] applies: a program of one chunk
+    /// (at most [`CHUNK_OPS`] instructions) keeps every register in machine registers or its own
+    /// stack frame and never touches the scratch.
+    pub fn needs_scratch(&self) -> bool {
+        self.chunks.len() > 1
+    }
+
+    /// The entry of a one-chunk program, for [`super::FastProgram::call`] (safety argument 6).
+    pub(super) fn direct(&self) -> Option<Direct> {
+        (self.chunks.len() == 1).then(|| Direct {
+            f: self.chunks[0],
+            n_inputs: self.n_inputs,
+            n_outputs: self.n_outputs,
+        })
+    }
+
+    /// $y = F(x)$ into `out` with no scratch at all (one indirect call; the fastest way to
+    /// evaluate a small program once). Same results as [`Evaluate::eval`], bit for bit.
+    ///
+    /// # Panics
+    /// If [`NativeProgram::needs_scratch`] (several chunks), `inputs.len() != n_inputs()` or
+    /// `out.len() != n_outputs()`.
+    #[track_caller]
+    #[inline]
+    pub fn eval_without_scratch(&self, inputs: &[f64], out: &mut [f64]) {
+        assert!(
+            inputs.len() == self.n_inputs && out.len() == self.n_outputs && self.chunks.len() == 1,
+            "NativeProgram::eval_without_scratch: {} inputs, {} outputs for a program of {} \
+             inputs, {} outputs and {} chunks (one chunk needed)",
+            inputs.len(),
+            out.len(),
+            self.n_inputs,
+            self.n_outputs,
+            self.chunks.len()
+        );
+        // SAFETY: lengths checked above; a single chunk never dereferences the scratch pointer
+        // (argument 5); the code is alive while `self` is (argument 2).
+        unsafe {
+            (self.chunks[0])(
+                inputs.as_ptr(),
+                std::ptr::NonNull::<f64>::dangling().as_ptr(),
+                out.as_mut_ptr(),
+            )
+        };
+    }
 }
 
 impl Evaluate for NativeProgram {
@@ -351,6 +411,92 @@ impl Evaluate for NativeProgram {
             // (argument 1) and is alive while `self` is (argument 2).
             unsafe { f(inputs.as_ptr(), scratch.as_mut_ptr(), out.as_mut_ptr()) };
         }
+    }
+}
+
+/// `ops` with every call (`sin`, `cos`, `sin_cos`, `tan`, `exp`, `ln`, `powf`) moved up to just
+/// after the instruction defining its argument (to the start when the argument is an input), the
+/// other instructions in their order: a valid order (each argument is still defined before its
+/// readers, and every reader of a call's result came after the call) computing the same values.
+/// Every floating-point register is clobbered by a call, so a value live across one is spilled and
+/// reloaded; calls early leave few values live across them (the inputs are loaded afterwards, from
+/// the input slice). Stable sort on `2 i + 2` for instruction `i`, `2 j + 3` for a call whose
+/// argument instruction `j` defines (`1` for an input argument).
+fn calls_first(ops: &[Op]) -> Vec<Op> {
+    let mut def = HashMap::new();
+    for (i, op) in ops.iter().enumerate() {
+        for_each_write(op, |r| {
+            def.insert(r, i);
+        });
+    }
+    let call_arg = |op: &Op| match *op {
+        Op::Sin { a, .. }
+        | Op::Cos { a, .. }
+        | Op::SinCos { a, .. }
+        | Op::Tan { a, .. }
+        | Op::Exp { a, .. }
+        | Op::Ln { a, .. }
+        | Op::Powf { a, .. } => Some(a),
+        _ => None,
+    };
+    let mut keyed: Vec<(usize, Op)> = ops
+        .iter()
+        .enumerate()
+        .map(|(i, op)| {
+            let key = match call_arg(op) {
+                Some(a) => def.get(&a).map_or(1, |&j| 2 * j + 3),
+                None => 2 * i + 2,
+            };
+            (key, *op)
+        })
+        .collect();
+    keyed.sort_by_key(|&(k, _)| k);
+    keyed.into_iter().map(|(_, op)| op).collect()
+}
+
+/// The code of a one-chunk [`NativeProgram`] with its sizes (safety argument 6): the shortest
+/// path from a caller into the generated code.
+#[derive(Clone, Copy)]
+pub(super) struct Direct {
+    f: ChunkFn,
+    n_inputs: usize,
+    n_outputs: usize,
+}
+
+impl fmt::Debug for Direct {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("Direct")
+            .field("n_inputs", &self.n_inputs)
+            .field("n_outputs", &self.n_outputs)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Direct {
+    /// $y = F(x)$ into `out`.
+    ///
+    /// # Panics
+    /// If `inputs.len() != n_inputs` or `out.len() != n_outputs`.
+    #[track_caller]
+    #[inline]
+    pub(super) fn call(&self, inputs: &[f64], out: &mut [f64]) {
+        assert!(
+            inputs.len() == self.n_inputs && out.len() == self.n_outputs,
+            "FastProgram::call: {} inputs and {} outputs for a program of {} inputs and {} outputs",
+            inputs.len(),
+            out.len(),
+            self.n_inputs,
+            self.n_outputs
+        );
+        // SAFETY: lengths checked above; one chunk never dereferences the scratch pointer
+        // (argument 5); the code is alive while the FastProgram holding `self` is (argument 6).
+        unsafe {
+            (self.f)(
+                inputs.as_ptr(),
+                std::ptr::NonNull::<f64>::dangling().as_ptr(),
+                out.as_mut_ptr(),
+            )
+        };
     }
 }
 
@@ -422,6 +568,8 @@ struct Emitter<'a> {
     scratch: Value,
     refs: HashMap<FuncId, FuncRef>,
     ptr: types::Type,
+    /// Registers whose value was loaded from the inputs or the scratch since the last call.
+    loaded: Vec<R>,
 }
 
 impl Emitter<'_> {
@@ -431,17 +579,25 @@ impl Emitter<'_> {
         if let Some(v) = self.vals[r as usize] {
             return v;
         }
-        let base = if (r as usize) < self.n_inputs {
-            self.inputs
+        // the inputs are read-only for the whole call; the scratch holds earlier chunks' values
+        let (base, flags) = if (r as usize) < self.n_inputs {
+            (self.inputs, MemFlagsData::trusted().with_readonly())
         } else {
-            self.scratch
+            (self.scratch, MemFlagsData::trusted())
         };
-        let v = self
-            .b
-            .ins()
-            .load(types::F64, MemFlagsData::trusted(), base, off(r));
+        let v = self.b.ins().load(types::F64, flags, base, off(r));
         self.vals[r as usize] = Some(v);
+        self.loaded.push(r);
         v
+    }
+
+    /// After a call: forget the values loaded from memory, so that a later reader loads them
+    /// again (one load) instead of keeping them across the call (a spill and a reload: every
+    /// floating-point register is clobbered by the call).
+    fn forget_loaded(&mut self) {
+        for r in self.loaded.drain(..) {
+            self.vals[r as usize] = None;
+        }
     }
 
     fn set(&mut self, r: R, v: Value) {
@@ -459,6 +615,7 @@ impl Emitter<'_> {
         let f = self.callee(id, module);
         let x = self.get(a);
         let call = self.b.ins().call(f, &[x]);
+        self.forget_loaded();
         self.b.inst_results(call)[0]
     }
 
@@ -481,8 +638,10 @@ impl Emitter<'_> {
             Op::MulAdd { dst, a, b, c } => {
                 // a + c*b: the product rounded, then the sum (no fused multiply-add)
                 let (x, y) = (self.get(a), self.get(b));
+                // the constant second: x64 reads it from the constant pool as a memory operand
+                // (a product is the same IEEE value in either order; `c` is never NaN)
                 let k = self.b.ins().f64const(c);
-                let p = self.b.ins().fmul(k, y);
+                let p = self.b.ins().fmul(y, k);
                 let v = self.b.ins().fadd(x, p);
                 self.set(dst, v);
             }
@@ -500,7 +659,7 @@ impl Emitter<'_> {
             Op::MulC { dst, a, c } => {
                 let x = self.get(a);
                 let k = self.b.ins().f64const(c);
-                let v = self.b.ins().fmul(k, x);
+                let v = self.b.ins().fmul(x, k);
                 self.set(dst, v);
             }
             Op::Div { dst, a, b } => {
@@ -535,6 +694,7 @@ impl Emitter<'_> {
                 let x = self.get(a);
                 let k = self.b.ins().f64const(e);
                 let call = self.b.ins().call(f, &[x, k]);
+                self.forget_loaded();
                 let v = self.b.inst_results(call)[0];
                 self.set(dst, v);
             }
@@ -566,6 +726,7 @@ impl Emitter<'_> {
                 let x = self.get(a);
                 let addr = self.b.ins().stack_addr(self.ptr, slot, 0);
                 self.b.ins().call(f, &[x, addr]);
+                self.forget_loaded();
                 let sv = self.b.ins().stack_load(self.ptr, types::F64, slot, 0);
                 let cv = self.b.ins().stack_load(self.ptr, types::F64, slot, 8);
                 self.set(s, sv);

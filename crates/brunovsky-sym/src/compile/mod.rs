@@ -405,6 +405,9 @@ pub struct FastProgram {
     prog: Compiled,
     #[cfg(feature = "jit")]
     native: Option<NativeProgram>,
+    /// The entry of `native` when it is one chunk ([`FastProgram::call`]'s path).
+    #[cfg(feature = "jit")]
+    direct: Option<jit::Direct>,
 }
 
 impl FastProgram {
@@ -414,7 +417,8 @@ impl FastProgram {
         #[cfg(feature = "jit")]
         {
             let native = NativeProgram::new(&prog).ok();
-            Self { prog, native }
+            let direct = native.as_ref().and_then(NativeProgram::direct);
+            Self { prog, native, direct }
         }
         #[cfg(not(feature = "jit"))]
         Self { prog }
@@ -426,6 +430,8 @@ impl FastProgram {
             prog,
             #[cfg(feature = "jit")]
             native: None,
+            #[cfg(feature = "jit")]
+            direct: None,
         }
     }
 
@@ -442,6 +448,49 @@ impl FastProgram {
     pub fn program(&self) -> &Compiled {
         &self.prog
     }
+
+    /// The native code `eval` runs, if it runs on native code.
+    #[cfg(feature = "jit")]
+    pub fn native(&self) -> Option<&NativeProgram> {
+        self.native.as_ref()
+    }
+
+    /// $y = F(x)$ into `out` without caller scratch, for evaluating a small program once at a
+    /// time (a controller call): native code of one chunk needs no scratch at all
+    /// ([`NativeProgram::eval_without_scratch`]); otherwise a per-thread buffer, grown once per
+    /// thread, serves as scratch (no allocation per call after the first in a thread). Same
+    /// results as [`Evaluate::eval`], bit for bit.
+    ///
+    /// # Panics
+    /// If `inputs.len() != n_inputs()` or `out.len() != n_outputs()`.
+    #[track_caller]
+    #[inline]
+    pub fn call(&self, inputs: &[f64], out: &mut [f64]) {
+        #[cfg(feature = "jit")]
+        if let Some(d) = &self.direct {
+            return d.call(inputs, out);
+        }
+        self.call_with_thread_scratch(inputs, out)
+    }
+
+    #[track_caller]
+    #[inline(never)]
+    fn call_with_thread_scratch(&self, inputs: &[f64], out: &mut [f64]) {
+        CALL_SCRATCH.with(|s| {
+            let mut s = s.borrow_mut();
+            let len = self.prog.n_regs;
+            if s.len() < len {
+                s.resize(len, 0.0);
+            }
+            self.eval(inputs, &mut s[..len], out)
+        })
+    }
+}
+
+thread_local! {
+    /// The scratch of [`FastProgram::call`] when the program needs one (per thread, so a shared
+    /// program can be called from any thread with `&self`).
+    static CALL_SCRATCH: std::cell::RefCell<Vec<f64>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
 impl Evaluate for FastProgram {
