@@ -39,3 +39,5 @@ pub mod trajectory;
 
 pub use codegen::{CodegenOptions, Placement, generate};
 pub use error::ControlError;
+pub use feedback::{AffineDynamics, FeedbackLinearizingController, OutputReference, SineOutput};
+pub use io_linearization::{IoLinearizingController, IoLoop};

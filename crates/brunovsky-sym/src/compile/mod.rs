@@ -506,6 +506,16 @@ impl Evaluate for FastProgram {
     #[track_caller]
     fn eval(&self, inputs: &[f64], scratch: &mut [f64], out: &mut [f64]) {
         #[cfg(feature = "jit")]
+        if let Some(d) = &self.direct {
+            // one chunk: the scratch is not touched, only its length is part of the contract
+            assert_eq!(
+                scratch.len(),
+                self.prog.n_regs,
+                "FastProgram::eval: scratch has the wrong length"
+            );
+            return d.call(inputs, out);
+        }
+        #[cfg(feature = "jit")]
         if let Some(n) = &self.native {
             return n.eval(inputs, scratch, out);
         }
