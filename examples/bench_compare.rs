@@ -29,8 +29,9 @@
 //! - `rust_jit_compile`: Cranelift code generation of the fused closed-loop program;
 //!   `rust_jit_compile_fj_programs`: of both native programs of the documented path (the
 //!   controller's law and the fused closed loop);
-//! - `codegen_{c,rust}_{u,hand}_call`: one call of the generated controller (`brunovsky codegen
-//!   --lang c|rust`, i.e. `codegen::generate`, gains `k` above) compiled with `cc -std=c99 -O2` /
+//! - `codegen_{c,rust}_{u,hand}_call`: one call of the generated controller (`generate_folded`,
+//!   the library function `brunovsky codegen --lang c|rust --fold` prints, gains `k` above;
+//!   `codegen_params_*` the same with `generate`, parameters and gain as named constants) compiled with `cc -std=c99 -O2` /
 //!   `rustc -O` into the drivers `benches/compare/codegen_driver.{c,rs}`, and of the closed form
 //!   written by hand in the same language in the same driver, over the same 1024 seeded states
 //!   (alternating samples); skipped with a note on stderr when `cc` or `rustc` is missing;
@@ -791,7 +792,7 @@ fn scale(t: &mut Timing, per: f64) {
 /// and Rust, compiled with the drivers `benches/compare/codegen_driver.{c,rs}` (the hand-written
 /// closed form beside it) in `target/bench-compare/codegen/` and run; their JSON lines.
 fn codegen_rows(sys: &lie::ControlAffine, quick: bool) -> Result<Vec<String>, String> {
-    use brunovsky::control::{CodegenOptions, Placement, generate};
+    use brunovsky::control::{CodegenOptions, Placement, generate, generate_folded};
     use brunovsky::sym::Lang;
     use std::process::Command;
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -799,17 +800,20 @@ fn codegen_rows(sys: &lie::ControlAffine, quick: bool) -> Result<Vec<String>, St
     std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let h = Expr::symbol(&sys.states[1]);
     let gains = Placement::Gains(fixture::GAINS.to_vec());
-    let gen_src = |lang, prefix: Option<&str>| {
+    let gen_src = |lang, prefix: Option<&str>, fold: bool| {
         let opts = CodegenOptions {
             lang,
             prefix: prefix.map(str::to_string),
         };
-        generate(sys, &h, &gains, &opts).map_err(|e| format!("codegen: {e}"))
+        if fold {
+            generate_folded(sys, &h, &gains, &opts)
+        } else {
+            generate(sys, &h, &gains, &opts)
+        }
+        .map_err(|e| format!("codegen: {e}"))
     };
     let write =
         |name: &str, text: &str| std::fs::write(dir.join(name), text).map_err(|e| format!("{name}: {e}"));
-    write("gen.c", &gen_src(Lang::C, Some("fj"))?)?;
-    write("gen.rs", &gen_src(Lang::Rust, None)?)?;
     for d in ["codegen_driver.c", "codegen_driver.rs"] {
         let text =
             std::fs::read_to_string(root.join("benches/compare").join(d)).map_err(|e| format!("{d}: {e}"))?;
@@ -831,24 +835,39 @@ fn codegen_rows(sys: &lie::ControlAffine, quick: bool) -> Result<Vec<String>, St
     };
     let mut lines = Vec::new();
     let flag: &[&str] = if quick { &["--quick"] } else { &[] };
-    run(
-        Command::new("cc").args(["-std=c99", "-O2", "-o", "driver_c", "codegen_driver.c", "-lm"]),
-        "cc -std=c99 -O2",
-    )?;
-    lines.extend(
-        run(Command::new(dir.join("driver_c")).args(flag), "driver_c")?
-            .lines()
-            .map(String::from),
-    );
     let rustc = std::env::var("RUSTC").unwrap_or_else(|_| "rustc".into());
-    run(
-        Command::new(rustc).args(["--edition", "2021", "-O", "-o", "driver_rs", "codegen_driver.rs"]),
-        "rustc -O",
-    )?;
-    lines.extend(
-        run(Command::new(dir.join("driver_rs")).args(flag), "driver_rs")?
-            .lines()
-            .map(String::from),
-    );
+    // `generate_folded` (`brunovsky codegen --fold`: tasks codegen_*) and `generate` (parameters
+    // and gain as named constants the code reads: tasks codegen_params_*)
+    // (the sources and drivers stay in the directory as gen_{folded,params}.{c,rs} and
+    // driver_{c,rs}_{folded,params}, e.g. for `driver_c_folded --profile gen N` under callgrind)
+    for fold in [true, false] {
+        let tag = if fold { "folded" } else { "params" };
+        let (c_src, rs_src) = (
+            gen_src(Lang::C, Some("fj"), fold)?,
+            gen_src(Lang::Rust, None, fold)?,
+        );
+        write("gen.c", &c_src)?;
+        write("gen.rs", &rs_src)?;
+        write(&format!("gen_{tag}.c"), &c_src)?;
+        write(&format!("gen_{tag}.rs"), &rs_src)?;
+        let (dc, dr) = (format!("driver_c_{tag}"), format!("driver_rs_{tag}"));
+        run(
+            Command::new("cc").args(["-std=c99", "-O2", "-o", &dc, "codegen_driver.c", "-lm"]),
+            "cc -std=c99 -O2",
+        )?;
+        let mut out = run(Command::new(dir.join(&dc)).args(flag), &dc)?;
+        run(
+            Command::new(&rustc).args(["--edition", "2021", "-O", "-o", &dr, "codegen_driver.rs"]),
+            "rustc -O",
+        )?;
+        out.push_str(&run(Command::new(dir.join(&dr)).args(flag), &dr)?);
+        for l in out.lines() {
+            lines.push(if fold {
+                l.to_string()
+            } else {
+                l.replace("\"codegen_", "\"codegen_params_")
+            });
+        }
+    }
     Ok(lines)
 }

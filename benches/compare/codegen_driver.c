@@ -1,8 +1,8 @@
 /* Timing driver of the generated C controller (`cargo xtask bench-compare`, task `codegen_c_*`).
  *
  * Built by examples/bench_compare.rs as `cc -std=c99 -O2 codegen_driver.c -lm` next to `gen.c`,
- * the output of `brunovsky codegen flexible_joint --gains -24,-50,-35,-10 --lang c --prefix fj`
- * (the library's `codegen::generate`, which the command prints). It times one call of the
+ * the C file of `brunovsky_control::generate` (the library function `brunovsky codegen --lang c`
+ * prints) for `FlexibleJoint::default()`, output x2, gains (-24, -50, -35, -10), prefix `fj`. It times one call of the
  * generated `fj_u` and of the closed form written by hand below (the same formula as `HandFlexJoint::u`
  * in benches/compare/fixture.rs), each over the same 1024 seeded states (SplitMix64, seed 7, the
  * states of `fixture::seeded_states(1024, 7)`), checks that the two agree to 1e-9 (1 + |u|), and

@@ -2,8 +2,9 @@
 //! `codegen_rust_*`).
 //!
 //! Built by examples/bench_compare.rs as `rustc --edition 2021 -O codegen_driver.rs` next to
-//! `gen.rs`, the output of `brunovsky codegen flexible_joint --gains -24,-50,-35,-10 --lang rust`
-//! (the library's `codegen::generate`, which the command prints). It times one call of the
+//! `gen.rs`, the Rust file of `brunovsky_control::generate` (the library function
+//! `brunovsky codegen --lang rust` prints) for `FlexibleJoint::default()`, output `x2`, gains
+//! (-24, -50, -35, -10). It times one call of the
 //! generated `u` (with `std`'s `f64` math through the file's `Math` trait) and of the closed form
 //! written by hand below (the same formula as `HandFlexJoint::u` in benches/compare/fixture.rs),
 //! each over the same 1024 seeded states (SplitMix64, seed 7: `fixture::seeded_states(1024, 7)`),

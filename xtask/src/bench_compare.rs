@@ -401,7 +401,7 @@ const COMPARISONS: &[Comparison] = &[
     },
     Comparison {
         id: "codegen_c_vs_hand",
-        what: "one call of the generated C controller (brunovsky codegen --lang c, cc -O2) / the closed form written by hand in C, same driver",
+        what: "one call of the generated C controller (brunovsky codegen --lang c --fold, cc -O2) / the closed form written by hand in C, same driver",
         num: "codegen_c_u_call",
         den: "codegen_c_hand_call",
         field: "seconds",
@@ -409,11 +409,27 @@ const COMPARISONS: &[Comparison] = &[
     },
     Comparison {
         id: "codegen_rust_vs_hand",
-        what: "one call of the generated Rust controller (brunovsky codegen --lang rust, rustc -O) / the closed form written by hand in Rust, same driver",
+        what: "one call of the generated Rust controller (brunovsky codegen --lang rust --fold, rustc -O) / the closed form written by hand in Rust, same driver",
         num: "codegen_rust_u_call",
         den: "codegen_rust_hand_call",
         field: "seconds",
         target: Target::AtMost(1.1),
+    },
+    Comparison {
+        id: "codegen_params_c_vs_hand",
+        what: "one call of the generated C controller with the parameters and gain as named constants the code reads (brunovsky codegen --lang c, cc -O2) / the closed form written by hand in C",
+        num: "codegen_params_c_u_call",
+        den: "codegen_params_c_hand_call",
+        field: "seconds",
+        target: Target::Info,
+    },
+    Comparison {
+        id: "codegen_params_rust_vs_hand",
+        what: "one call of the generated Rust controller with the parameters and gain as named constants the code reads (brunovsky codegen --lang rust, rustc -O) / the closed form written by hand in Rust",
+        num: "codegen_params_rust_u_call",
+        den: "codegen_params_rust_hand_call",
+        field: "seconds",
+        target: Target::Info,
     },
     Comparison {
         id: "codegen_rust_vs_library_hand",

@@ -1,7 +1,8 @@
 //! `brunovsky codegen`: the derived controller `u(x)`, `T(x)` and the plant's `f`, `g` as
 //! self-contained C99 or `no_std` Rust source (`brunovsky_control::codegen::generate`).
 
-use brunovsky_control::codegen::{CodegenOptions, Placement, generate, is_c_identifier};
+use brunovsky_control::codegen::is_c_identifier;
+use brunovsky_control::{CodegenOptions, Placement, generate, generate_folded};
 use brunovsky_sym::Lang;
 
 use crate::args;
@@ -41,6 +42,10 @@ pub struct CodegenArgs {
     /// Write the source to FILE (default: stdout).
     #[arg(long, allow_hyphen_values = true)]
     out: Option<String>,
+    /// Fold the parameter values and the gain into the code (the fastest code, the library's own
+    /// instructions for u; listed in the header comment) instead of named constants the code reads.
+    #[arg(long)]
+    fold: bool,
 }
 
 /// Runs `codegen`: the source on stdout, or written to `--out` (then stdout is empty).
@@ -93,15 +98,15 @@ pub fn run(a: &CodegenArgs) -> Result<String> {
         }
     }
     let h = choose_output(&sys, a.output.as_deref())?;
-    let src = generate(
-        &sys,
-        &h,
-        &placement,
-        &CodegenOptions {
-            lang,
-            prefix: a.prefix.clone(),
-        },
-    )?;
+    let opts = CodegenOptions {
+        lang,
+        prefix: a.prefix.clone(),
+    };
+    let src = if a.fold {
+        generate_folded(&sys, &h, &placement, &opts)?
+    } else {
+        generate(&sys, &h, &placement, &opts)?
+    };
     match &a.out {
         Some(path) => {
             std::fs::write(path, &src).map_err(|e| CliError::File {

@@ -159,6 +159,34 @@ pub fn generate(
     placement: &Placement,
     opts: &CodegenOptions,
 ) -> Result<String, ControlError> {
+    generate_impl(sys, h, placement, opts, false)
+}
+
+/// As [`generate`], with the parameter values and the gain folded into the code instead of
+/// named constants the code reads (they are listed in the summary comment): the fastest code,
+/// the very instructions [`crate::FeedbackLinearizingController::control`] runs for $u$ (its
+/// regulation program), so a C or Rust compiler that keeps IEEE semantics (no `-ffast-math`, no
+/// contraction into fused multiply-adds) computes the library's values bit for bit. To change a
+/// parameter or the gain, generate again.
+///
+/// # Errors
+/// Those of [`generate`].
+pub fn generate_folded(
+    sys: &ControlAffine,
+    h: &Expr,
+    placement: &Placement,
+    opts: &CodegenOptions,
+) -> Result<String, ControlError> {
+    generate_impl(sys, h, placement, opts, true)
+}
+
+fn generate_impl(
+    sys: &ControlAffine,
+    h: &Expr,
+    placement: &Placement,
+    opts: &CodegenOptions,
+    fold: bool,
+) -> Result<String, ControlError> {
     let n = sys.n();
     if sys.m() != 1 {
         return Err(ControlError::Shape {
@@ -221,13 +249,23 @@ pub fn generate(
     for (ks, ti) in ksyms.iter().zip(&lin.t) {
         v = v + Expr::symbol(ks) * ti;
     }
-    let u = &lin.alpha + &(&lin.beta * &v);
-    let g0 = sys.g[0].clone();
+    let mut u = &lin.alpha + &(&lin.beta * &v);
+    let mut g0 = sys.g[0].clone();
+    let (mut t, mut f) = (lin.t.clone(), sys.f.clone());
+    if fold {
+        // the parameters folded in, then u built as the controller builds its regulation law
+        let values = crate::feedback::param_values(&sys.params, "generating code")?;
+        let sub = |es: &[Expr]| -> Vec<Expr> { es.iter().map(|e| e.subs(&values)).collect() };
+        t = sub(&lin.t);
+        f = sub(&sys.f);
+        g0 = sub(&g0);
+        u = crate::feedback::law_expr(&t, &lin.alpha.subs(&values), &lin.beta.subs(&values), &k, None)?;
+    }
 
     // which parameters the code reads (C warns about unused static constants)
     let mut all: Vec<Expr> = vec![u.clone()];
-    all.extend(lin.t.iter().cloned());
-    all.extend(sys.f.iter().cloned());
+    all.extend(t.iter().cloned());
+    all.extend(f.iter().cloned());
     all.extend(g0.iter().cloned());
     let used: HashSet<Symbol> = Expr::free_symbols_of(&all).into_iter().collect();
 
@@ -261,8 +299,8 @@ pub fn generate(
     reads_u.extend((0..n).map(|i| format!("{}[{i}]", cname("K"))));
 
     let prog_u = compile(std::slice::from_ref(&u), &inputs_u)?;
-    let prog_t = compile(&lin.t, &inputs)?;
-    let prog_f = compile(&sys.f, &inputs)?;
+    let prog_t = compile(&t, &inputs)?;
+    let prog_f = compile(&f, &inputs)?;
     let prog_g = compile(&g0, &inputs)?;
 
     // the summary comment
@@ -279,7 +317,11 @@ pub fn generate(
             sys.name,
             env!("CARGO_PKG_VERSION")
         ),
-        "Regenerate rather than edit; the parameters and the gain below may be changed in place.".into(),
+        if fold {
+            "Regenerate rather than edit: the parameters and the gain are folded into the code (listed below).".into()
+        } else {
+            "Regenerate rather than edit; the parameters and the gain below may be changed in place.".into()
+        },
         String::new(),
         format!(
             "Plant: x' = f(x) + g(x) u, states x = ({}), input {}.",
@@ -318,6 +360,21 @@ pub fn generate(
     for (i, gi) in g0.iter().enumerate() {
         summary.push(format!("g[{i}] = {}", summary_text(gi)));
     }
+    if fold {
+        let listed: Vec<String> = pnames
+            .iter()
+            .zip(&pvalues)
+            .map(|(p, v)| format!("{} = {v}", p.name()))
+            .collect();
+        summary.push(format!(
+            "Folded into the code: the parameters {} and the gain k.",
+            if listed.is_empty() {
+                "(none)".to_string()
+            } else {
+                listed.join(", ")
+            }
+        ));
+    }
     let size = |c: &Compiled| c.n_ops();
     summary.push(format!(
         "Straight-line code, no allocation: u {} ops, T {} ops, f {} ops, g {} ops.",
@@ -330,7 +387,7 @@ pub fn generate(
     let mut s = String::new();
     let unused: Vec<&str> = pnames
         .iter()
-        .filter(|p| !used.contains(*p))
+        .filter(|p| !fold && !used.contains(*p))
         .map(|p| p.name())
         .collect();
     match opts.lang {
@@ -362,12 +419,16 @@ pub fn generate(
                 let _ = writeln!(s, "/* parameters not used by this code: {} */", unused.join(", "));
             }
             let ks: Vec<String> = k.iter().map(|v| float_literal(Lang::C, *v)).collect();
-            let _ = writeln!(
-                s,
-                "/* the gain k of v = k^T z */\nstatic const double {}[{n}] = {{{}}};\n",
-                cname("K"),
-                ks.join(", ")
-            );
+            if fold {
+                s.push('\n');
+            } else {
+                let _ = writeln!(
+                    s,
+                    "/* the gain k of v = k^T z */\nstatic const double {}[{n}] = {{{}}};\n",
+                    cname("K"),
+                    ks.join(", ")
+                );
+            }
         }
         Lang::Rust => {
             for l in &summary {
@@ -392,11 +453,15 @@ pub fn generate(
                 let _ = writeln!(s, "// parameters not used by this code: {}", unused.join(", "));
             }
             let ks: Vec<String> = k.iter().map(|v| float_literal(Lang::Rust, *v)).collect();
-            let _ = writeln!(
-                s,
-                "/// The gain k of v = k^T z.\npub const K: [f64; {n}] = [{}];\n",
-                ks.join(", ")
-            );
+            if fold {
+                s.push('\n');
+            } else {
+                let _ = writeln!(
+                    s,
+                    "/// The gain k of v = k^T z.\npub const K: [f64; {n}] = [{}];\n",
+                    ks.join(", ")
+                );
+            }
             s.push_str(MATH_TRAIT_RUST);
             s.push('\n');
         }

@@ -37,7 +37,7 @@ pub mod sim;
 pub mod sweep;
 pub mod trajectory;
 
-pub use codegen::{CodegenOptions, Placement, generate};
+pub use codegen::{CodegenOptions, Placement, generate, generate_folded};
 pub use error::ControlError;
 pub use feedback::{AffineDynamics, FeedbackLinearizingController, OutputReference, SineOutput};
 pub use io_linearization::{IoLinearizingController, IoLoop};

@@ -36,7 +36,10 @@ fn controller_laws_native_equal_the_interpreter_bit_for_bit() {
     let mut r = SplitMix64::new(0x15_2001);
     for _ in 0..500 {
         let x = Vector4::from_fn(|_, _| r.uniform(-2.0, 2.0));
-        let (yd, ydn) = (Vector4::from_fn(|_, _| r.uniform(-1.0, 1.0)), r.uniform(-1.0, 1.0));
+        let (yd, ydn) = (
+            Vector4::from_fn(|_, _| r.uniform(-1.0, 1.0)),
+            r.uniform(-1.0, 1.0),
+        );
         let mut want = [0.0];
         reg.call(x.as_slice(), &mut want);
         assert!(same(want[0], ctrl.control(&x)), "u at {x:?}");
@@ -63,7 +66,10 @@ fn io_controller_and_loop_are_native_and_agree_with_their_parts() {
     };
     let mut regulate = IoLoop::new(&sys, &ctrl, None).unwrap();
     let mut track = IoLoop::new(&sys, &ctrl, Some(&yd)).unwrap();
-    assert_eq!((regulate.backend(), track.backend()), (Backend::Native, Backend::Native));
+    assert_eq!(
+        (regulate.backend(), track.backend()),
+        (Backend::Native, Backend::Native)
+    );
     let mut plant = AffineDynamics::new(&sys).unwrap();
     let k = ctrl.gains()[0];
     let mut r = SplitMix64::new(0x15_2002);
@@ -73,7 +79,11 @@ fn io_controller_and_loop_are_native_and_agree_with_their_parts() {
         let t = r.uniform(0.0, 10.0);
         let (xi, a, b) = ctrl.evaluate(&x);
         let u = ctrl.control(&x);
-        assert!(close(a + b * k * xi[0], u), "u at {x:?}: {} vs {u}", a + b * k * xi[0]);
+        assert!(
+            close(a + b * k * xi[0], u),
+            "u at {x:?}: {} vs {u}",
+            a + b * k * xi[0]
+        );
         let (y, ydr) = <SineOutput as OutputReference<1>>::eval(&yd, t);
         let ut = ctrl.tracking_control(&x, &y, ydr);
         let want = a + b * (ydr + k * (xi[0] - y[0]));

@@ -156,6 +156,8 @@ const NATIVE_SPEED_ROWS: &[&str] = &[
     "sweep_1_vs_2_threads",
     "codegen_c_vs_hand",
     "codegen_rust_vs_hand",
+    "codegen_params_c_vs_hand",
+    "codegen_params_rust_vs_hand",
 ];
 
 /// Seconds with a unit (`1.05 ms`).
