@@ -5,7 +5,11 @@
 //! one variant inside `profiled`, so `callgrind_annotate` gives the instructions per call
 //! (total / 1024 N). Variants: `derived` (`FeedbackLinearizingController::control`),
 //! `tracking` (`tracking_control` at a fixed reference point), `hand` and `hand_tracking` (the
-//! closed forms written by hand), `interp` (the same law on the interpreter, `FastProgram::interpreted`).
+//! closed forms written by hand), `interp` (the same law on the interpreter, `FastProgram::interpreted`);
+//! `rhs_derived` / `rhs_hand`: one closed-loop right-hand side (`LinearizedLoop::eval`, the
+//! documented path, against `HandFlexJoint::closed_loop`) per state; `dp5_derived_1e-6`,
+//! `dp5_hand_1e-6`, `dp5_derived_1e-9`, `dp5_hand_1e-9`: one 10 s DP5 run of the closed loop per
+//! pass (then divide callgrind's total by N, not 1024 N).
 //! Without valgrind it prints the per-call time of the variant (one sample, for orientation).
 
 #[path = "../benches/compare/fixture.rs"]
@@ -13,6 +17,7 @@ mod fixture;
 
 use std::hint::black_box;
 
+use brunovsky::ode::Rhs;
 use brunovsky::sym::FastProgram;
 use fixture::HandFlexJoint;
 use nalgebra::Vector4;
@@ -67,6 +72,24 @@ fn main() {
                 })
                 .sum()
         }),
+        "rhs_derived" => {
+            let mut lp = fixture::derived_loop(&sys, &ctrl);
+            let states = &states;
+            Box::new(move || states.iter().map(|x| lp.eval(0.0, black_box(x)).sum()).sum())
+        }
+        "rhs_hand" => Box::new(|| states.iter().map(|x| hand.closed_loop(black_box(x)).sum()).sum()),
+        v if v.starts_with("dp5_") => {
+            let rtol = if v.ends_with("1e-9") { 1e-9 } else { 1e-6 };
+            let x0 = Vector4::from(fixture::X0);
+            if v.starts_with("dp5_derived") {
+                let mut lp = fixture::derived_loop(&sys, &ctrl);
+                Box::new(move || fixture::dp5_solve(rtol, rtol * 1e-3, &x0, &mut lp).final_state[0])
+            } else {
+                Box::new(move || {
+                    fixture::dp5_run(rtol, rtol * 1e-3, &x0, |x| hand.closed_loop(x)).final_state[0]
+                })
+            }
+        }
         other => {
             eprintln!(
                 "u_call_profile: unknown variant `{other}` (derived, tracking, hand, hand_tracking, interp)"

@@ -738,9 +738,9 @@ impl<'a, const N: usize> LinearizedLoop<'a, N> {
 }
 
 impl<const N: usize> Rhs<N> for LinearizedLoop<'_, N> {
+    #[inline]
     fn eval(&mut self, t: f64, x: &SVector<f64, N>) -> SVector<f64, N> {
-        self.args[..N].copy_from_slice(x.as_slice());
-        self.args[N] = match self.reference {
+        let w = match self.reference {
             None => 0.0,
             Some(r) => {
                 let (yd, ydn) = r.eval(t);
@@ -748,7 +748,17 @@ impl<const N: usize> Rhs<N> for LinearizedLoop<'_, N> {
             }
         };
         let mut out = SVector::<f64, N>::zeros();
-        self.prog.eval(&self.args, &mut self.scratch, out.as_mut_slice());
+        if N < LAW_ARGS_ON_STACK {
+            // the arguments (x, w) on the stack (no bounds checks of the Vec)
+            let mut args = [0.0; LAW_ARGS_ON_STACK];
+            args[..N].copy_from_slice(x.as_slice());
+            args[N] = w;
+            self.prog.eval(&args[..=N], &mut self.scratch, out.as_mut_slice());
+        } else {
+            self.args[..N].copy_from_slice(x.as_slice());
+            self.args[N] = w;
+            self.prog.eval(&self.args, &mut self.scratch, out.as_mut_slice());
+        }
         out
     }
 }

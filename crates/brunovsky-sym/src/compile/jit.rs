@@ -333,7 +333,7 @@ impl NativeProgram {
     }
 
     /// Whether [`NativeProgram::eval_without_scratch`] applies: a program of one chunk
-    /// (at most [`CHUNK_OPS`] instructions) keeps every register in machine registers or its own
+    /// (at most 2000 instructions) keeps every register in machine registers or its own
     /// stack frame and never touches the scratch.
     pub fn needs_scratch(&self) -> bool {
         self.chunks.len() > 1

@@ -504,6 +504,7 @@ impl Evaluate for FastProgram {
         self.prog.n_regs
     }
     #[track_caller]
+    #[inline]
     fn eval(&self, inputs: &[f64], scratch: &mut [f64], out: &mut [f64]) {
         #[cfg(feature = "jit")]
         if let Some(d) = &self.direct {
