@@ -37,7 +37,7 @@ fn fold_prints_the_library_text_without_constants() {
     ]);
     assert!(unfolded.contains("k13_K["));
     // the same text as the library function on the same system and output
-    let sys = brunovsky_plants::load_system(&common::root().join("systems/khalil_13_1.toml")).unwrap();
+    let sys = brunovsky_plants::load_system(common::root().join("systems/khalil_13_1.toml")).unwrap();
     let h = sys.outputs[0].clone();
     let lib = generate_folded(
         &sys,
