@@ -54,7 +54,7 @@ use std::fmt::Write as _;
 use std::hint::black_box;
 use std::time::Instant;
 
-use brunovsky::control::feedback::AffineDynamics;
+use brunovsky::control::AffineDynamics;
 use brunovsky::lie;
 use brunovsky::ode::Rhs;
 use brunovsky::sym::{Evaluate, Expr, FastProgram, NativeProgram};
@@ -235,7 +235,7 @@ fn main() {
     }
     if want("rust_derivation_full") {
         let region = lie::Region::cube(4, -1.0, 1.0).expect("a region");
-        let h = Expr::symbol(&sys.states[1]);
+        let h = Expr::symbol(&sys.states()[1]);
         let t = measure(
             || {
                 drop(black_box(
@@ -281,12 +281,12 @@ fn main() {
     if want("rust_jit_compile_family") {
         // native compilation of the closed loop (LinearizedLoop's fused program) of two members
         // of the scaling families, the largest programs a quick run derives
-        use brunovsky::control::feedback::{FeedbackLinearizingController, LinearizedLoop};
+        use brunovsky::control::{FeedbackLinearizingController, LinearizedLoop};
         use brunovsky::plants::families::{Family, load_family};
         for family in [Family::TrigChain, Family::PolyChain] {
             const N: usize = 8;
             let fsys = load_family(family, N).expect("family member");
-            let lin = lie::FeedbackLinearization::new(&fsys, &fsys.outputs[0]).expect("r = n");
+            let lin = lie::FeedbackLinearization::new(&fsys, &fsys.outputs()[0]).expect("r = n");
             let ctrl =
                 FeedbackLinearizingController::<N>::new(&lin, nalgebra::SVector::<f64, N>::repeat(-1.0))
                     .expect("compiles");
@@ -312,18 +312,18 @@ fn main() {
         // JIT_AFTER_EVALUATIONS calls) and on native code (after)
         let mut field: Vec<Expr> = Vec::new();
         for i in 0..4 {
-            field.push(sys.f[i].clone() + sys.g[0][i].clone() * Expr::symbol(&sys.inputs[0]));
+            field.push(sys.f()[i].clone() + sys.g()[0][i].clone() * Expr::symbol(&sys.inputs()[0]));
         }
         let mut all = field.clone();
         all.extend(
-            brunovsky::sym::jacobian(&field, &sys.states)
+            brunovsky::sym::jacobian(&field, sys.states())
                 .into_iter()
                 .flatten(),
         );
-        let mut inputs = sys.states.clone();
-        inputs.extend(sys.inputs.iter().cloned());
+        let mut inputs = sys.states().to_vec();
+        inputs.extend(sys.inputs().iter().cloned());
         let mut args = vec![0.0; 5];
-        for (p, v) in &sys.params {
+        for (p, v) in sys.params() {
             inputs.push(p.clone());
             args.push(v.expect("bound"));
         }
@@ -662,7 +662,7 @@ fn main() {
     // One RMRC run (ode45 mode, tspan = 0:0.1:20) per method, both examples of the slides (info:
     // the per-method bench lives in brunovsky-control's own criterion bench).
     if want("rust_rmrc") {
-        use brunovsky::control::rmrc::{RmrcMethod, rmrc_run, slides::EXAMPLES};
+        use brunovsky::control::{RmrcMethod, rmrc_run, slides::EXAMPLES};
         let arm = brunovsky::plants::TwoLinkArm::default();
         let tspan = brunovsky::ode::colon(0.0, 0.1, 20.0).expect("a tspan");
         let solver = brunovsky::ode::DormandPrince45::ode45();
@@ -798,7 +798,7 @@ fn codegen_rows(sys: &lie::ControlAffine, quick: bool) -> Result<Vec<String>, St
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let dir = root.join("target/bench-compare/codegen");
     std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-    let h = Expr::symbol(&sys.states[1]);
+    let h = Expr::symbol(&sys.states()[1]);
     let gains = Placement::Gains(fixture::GAINS.to_vec());
     let gen_src = |lang, prefix: Option<&str>, fold: bool| {
         let opts = CodegenOptions {

@@ -1,8 +1,7 @@
 //! `brunovsky codegen`: the derived controller `u(x)`, `T(x)` and the plant's `f`, `g` as
-//! self-contained C99 or `no_std` Rust source (`brunovsky_control::codegen::generate`).
+//! self-contained C99 or `no_std` Rust source (`brunovsky_control::generate`).
 
-use brunovsky_control::codegen::is_c_identifier;
-use brunovsky_control::{CodegenOptions, Placement, generate, generate_folded};
+use brunovsky_control::{CodegenOptions, Placement, generate, generate_folded, is_c_identifier};
 use brunovsky_sym::Lang;
 
 use crate::args;
@@ -54,7 +53,7 @@ pub fn run(a: &CodegenArgs) -> Result<String> {
     if sys.m() != 1 {
         return Err(CliError::Analysis(format!(
             "`{}` has {} inputs; codegen generates single-input controllers only (the library derives no multi-input state-feedback law to emit)",
-            sys.name,
+            sys.name(),
             sys.m()
         )));
     }

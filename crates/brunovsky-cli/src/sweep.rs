@@ -3,14 +3,14 @@
 //! progress bar on stderr.
 //!
 //! Beyond one machine: `--shard auto` takes the shard from the scheduler's
-//! array variables ([`brunovsky_control::sweep::scheduler_shard`]); `-o FILE`
+//! array variables ([`brunovsky_control::scheduler_shard`]); `-o FILE`
 //! writes the table atomically behind a header naming the sweep (a hash of
 //! everything that determines its rows), the shard and the count; `sweep merge`
 //! joins the shards of one sweep into the file the unsharded `-o` run writes.
 
 use std::path::Path;
 
-use brunovsky_control::sweep::{
+use brunovsky_control::{
     Shard, ShardMode, ShardTable, SweepDefinition, TableFormat, configuration_grid, linspace, merge_shards,
     point_seed, rmrc_grid, rmrc_sweep, scheduler_shard, write_atomic,
 };
@@ -229,7 +229,7 @@ pub fn run(o: &SweepOpts<'_>) -> Result<String> {
             }
             s
         }
-        _ => brunovsky_control::sweep::rmrc_csv(&rows),
+        _ => brunovsky_control::rmrc_csv(&rows),
     };
     let labels: Vec<String> = methods.iter().map(|m| m.label()).collect();
     let flat_targets: Vec<f64> = targets.iter().flat_map(|t| [t[0], t[1]]).collect();
@@ -342,7 +342,7 @@ pub struct PoleSweepOpts<'a> {
 /// One run of a pole sweep.
 struct PoleRow {
     scale: f64,
-    poles: Vec<brunovsky_control::poles::Complex64>,
+    poles: Vec<brunovsky_control::Complex64>,
     converged: bool,
     settling_time: Option<f64>,
     peak_u: f64,
@@ -353,23 +353,26 @@ struct PoleRow {
 /// A pole sweep's rows, its shard, its point count and its definition.
 type PoleSweep = (Vec<(usize, PoleRow)>, Shard, usize, SweepDefinition);
 
-fn pole_sweep_n<const N: usize>(
+/// The pole sweep of `sys` (any number of states `n`, on the run-time path of
+/// brunovsky-ode and brunovsky-control).
+fn pole_sweep(
     o: &PoleSweepOpts<'_>,
     sys: &brunovsky_lie::ControlAffine,
     h: &brunovsky_sym::Expr,
 ) -> Result<PoleSweep> {
-    use brunovsky_control::feedback::{FeedbackLinearizingController, LinearizedLoop};
+    use brunovsky_control::{DynLinearizedLoop, DynLinearizingController};
     use brunovsky_ode::Integrator;
-    let x0 = nalgebra::SVector::<f64, N>::from_column_slice(&args::vector_n("--x0", o.x0, N)?);
+    let n = sys.n();
+    let x0 = nalgebra::DVector::from_vec(args::vector_n("--x0", o.x0, n)?);
     // real or complex-conjugate poles, as `simulate` takes them
     let base = crate::simulate::poles("--poles", o.poles)?;
-    if base.len() != N {
+    if base.len() != n {
         return Err(CliError::arg(
             "--poles",
-            format!("expected {N} poles (one per state), got {}", base.len()),
+            format!("expected {n} poles (one per state), got {}", base.len()),
         ));
     }
-    brunovsky_control::poles::check_conjugate_symmetry(&base)
+    brunovsky_control::check_conjugate_symmetry(&base)
         .map_err(|e| CliError::arg("--poles", e.to_string()))?;
     if let Some(w) = crate::simulate::unstable_poles_warning(&base) {
         eprintln!("brunovsky: warning: {w}");
@@ -405,34 +408,28 @@ fn pole_sweep_n<const N: usize>(
         .build()
         .map_err(|e| CliError::arg("--threads", format!("cannot start {} threads: {e}", o.threads)))?;
     let rows = with_solver!(o.solver, |s| pool.install(|| {
-        brunovsky_control::sweep::par_sweep(&scales, shard, Some(&tick), |_, &scale| {
+        brunovsky_control::par_sweep(&scales, shard, Some(&tick), |_, &scale| {
             let poles: Vec<_> = base.iter().map(|p| p * scale).collect();
             let run = || -> std::result::Result<(Option<f64>, f64, f64), String> {
-                let k = brunovsky_control::poles::chain_gains(&poles).map_err(|e| e.to_string())?;
-                let ctrl = FeedbackLinearizingController::<N>::new(
-                    &lin,
-                    nalgebra::SVector::<f64, N>::from_column_slice(k.as_slice()),
-                )
-                .map_err(|e| e.to_string())?;
-                let mut lp = LinearizedLoop::new(sys, &ctrl, None).map_err(|e| e.to_string())?;
-                let sol = s.solve_at(&mut lp, &times, &x0).map_err(|e| e.to_string())?;
+                let k = brunovsky_control::chain_gains(&poles).map_err(|e| e.to_string())?;
+                let ctrl = DynLinearizingController::new(&lin, k.as_slice()).map_err(|e| e.to_string())?;
+                let mut lp = DynLinearizedLoop::new(sys, &ctrl, None).map_err(|e| e.to_string())?;
+                let sol = s.solve_at_dyn(&mut lp, &times, &x0).map_err(|e| e.to_string())?;
                 // 2 % settling of the output y = T_1(x) (of |T(x)|_inf when y(0) = 0)
-                let size = |x: &nalgebra::SVector<f64, N>| {
-                    let z = ctrl.transform(x);
-                    if ctrl.transform(&x0)[0] != 0.0 {
-                        z[0].abs()
-                    } else {
-                        z.amax()
-                    }
+                let by_output = ctrl.transform(x0.as_slice())[0] != 0.0;
+                let mut z = nalgebra::DVector::zeros(n);
+                let mut size = |x: &nalgebra::DVector<f64>| {
+                    ctrl.transform_into(x.as_slice(), z.as_mut_slice());
+                    if by_output { z[0].abs() } else { z.amax() }
                 };
                 let z0 = size(&x0).max(f64::MIN_POSITIVE);
-                let err: Vec<f64> = sol.y.iter().map(size).collect();
+                let err: Vec<f64> = sol.y.iter().map(&mut size).collect();
                 let peak_u = sol
                     .t
                     .iter()
                     .zip(&sol.y)
-                    .fold(0.0f64, |m, (t, x)| m.max(lp.control(*t, x).abs()));
-                let settle = brunovsky_control::sweep::settling_time(&sol.t, &err, o.band * z0);
+                    .fold(0.0f64, |m, (t, x)| m.max(lp.control(*t, x.as_slice()).abs()));
+                let settle = brunovsky_control::settling_time(&sol.t, &err, o.band * z0);
                 Ok((settle, peak_u, *err.last().unwrap_or(&f64::NAN)))
             };
             match run() {
@@ -492,26 +489,13 @@ pub fn run_poles(o: &PoleSweepOpts<'_>) -> Result<String> {
     if sys.m() != 1 {
         return Err(CliError::Analysis(format!(
             "`{}` has {} inputs; the pole sweep needs one",
-            sys.name,
+            sys.name(),
             sys.m()
         )));
     }
     crate::util::require_numbers(&sys, "simulation")?;
     let h = crate::simulate::choose_output(&sys, o.output)?;
-    let (rows, shard, points, definition) = match sys.n() {
-        1 => pole_sweep_n::<1>(o, &sys, &h)?,
-        2 => pole_sweep_n::<2>(o, &sys, &h)?,
-        3 => pole_sweep_n::<3>(o, &sys, &h)?,
-        4 => pole_sweep_n::<4>(o, &sys, &h)?,
-        5 => pole_sweep_n::<5>(o, &sys, &h)?,
-        6 => pole_sweep_n::<6>(o, &sys, &h)?,
-        n => {
-            return Err(CliError::Analysis(format!(
-                "`{}` has {n} states; the pole sweep handles 1 to 6",
-                sys.name
-            )));
-        }
-    };
+    let (rows, shard, points, definition) = pole_sweep(o, &sys, &h)?;
     let body = match o.format {
         Format::Json => rows
             .iter()

@@ -22,8 +22,8 @@
 //! # Examples
 //! The pendulum with torque and output $y = \dot\theta$ ($r = 1$): $y \to y_d$ as $e^{-t}$.
 //! ```
-//! use brunovsky_control::feedback::ConstantOutput;
-//! use brunovsky_control::io_linearization::{IoLinearizingController, simulate_io};
+//! use brunovsky_control::ConstantOutput;
+//! use brunovsky_control::{IoLinearizingController, simulate_io};
 //! use brunovsky_ode::Dop853;
 //! use brunovsky_plants::Pendulum;
 //! use brunovsky_sym::Expr;
@@ -101,7 +101,7 @@ impl<const N: usize, const R: usize> IoLinearizingController<N, R> {
     ) -> Result<Self, ControlError> {
         if sys.n() != N {
             return Err(ControlError::Shape {
-                what: format!("system `{}`", sys.name),
+                what: format!("system `{}`", sys.name()),
                 expected: format!("{N} states"),
                 got: format!("{} states", sys.n()),
             });
@@ -121,7 +121,7 @@ impl<const N: usize, const R: usize> IoLinearizingController<N, R> {
                 got: format!("r = {}", rd.r),
             });
         }
-        let values = param_values(&sys.params, "input-output linearization")?;
+        let values = param_values(sys.params(), "input-output linearization")?;
         let a = (-(rd.lf[R].checked_div(&rd.leading)?)).simplify();
         let b = Expr::one().checked_div(&rd.leading)?.simplify();
         let xi: Vec<Expr> = rd.lf[..R].iter().map(|e| e.subs(&values)).collect();
@@ -129,15 +129,15 @@ impl<const N: usize, const R: usize> IoLinearizingController<N, R> {
         let mut outs = xi.clone();
         outs.push(a_bound.clone());
         outs.push(b_bound.clone());
-        let prog = FastProgram::new(compile(&outs, &sys.states)?);
+        let prog = FastProgram::new(compile(&outs, sys.states())?);
         let w = Expr::symbol(&reference_symbol());
         let u_law = law_expr(&xi, &a_bound, &b_bound, k.as_slice(), Some(&w))?;
-        let mut u_inputs = sys.states.clone();
+        let mut u_inputs = sys.states().to_vec();
         u_inputs.push(reference_symbol());
         let u_prog = FastProgram::new(compile(std::slice::from_ref(&u_law), &u_inputs)?);
         let zero_dynamics = if R < N {
             let values: BTreeMap<Symbol, f64> = sys
-                .params
+                .params()
                 .iter()
                 .filter_map(|(p, v)| v.map(|v| (p.clone(), v)))
                 .collect();
@@ -148,12 +148,12 @@ impl<const N: usize, const R: usize> IoLinearizingController<N, R> {
         Ok(Self {
             prog,
             u_prog,
-            states: sys.states.clone(),
+            states: sys.states().to_vec(),
             u_law,
             k,
             relative_degree: rd,
             zero_dynamics,
-            sys_params: sys.params.clone(),
+            sys_params: sys.params().clone(),
             a,
             b,
         })
@@ -332,8 +332,8 @@ impl<'a, const N: usize, const R: usize> IoLoop<'a, N, R> {
         reference: Option<&'a dyn OutputReference<R>>,
     ) -> Result<Self, ControlError> {
         let (f, g) = bound_single_input_plant(sys, N)?;
-        let u = rename_states(&ctrl.states, &sys.states)(&ctrl.u_law);
-        let prog = closed_loop_program(&f, &g, u, &sys.states)?;
+        let u = rename_states(&ctrl.states, sys.states())(&ctrl.u_law);
+        let prog = closed_loop_program(&f, &g, u, sys.states())?;
         Ok(Self {
             args: vec![0.0; N + 1],
             scratch: vec![0.0; prog.scratch_len()],

@@ -35,7 +35,7 @@
 //! The slides' pendulum with friction: equilibria $(k\pi, 0)$, hanging stable,
 //! upright unstable.
 //! ```
-//! use brunovsky_control::lyapunov::{SearchBox, EquilibriumSearch, Stability, find_equilibria};
+//! use brunovsky_control::{SearchBox, EquilibriumSearch, Stability, find_equilibria};
 //! use brunovsky_plants::Pendulum;
 //! let sys = Pendulum::default().control_affine();
 //! let bx = SearchBox::new(vec![(-4.0, 4.0), (-2.0, 2.0)]).unwrap();
@@ -51,14 +51,16 @@
 
 use std::collections::BTreeMap;
 
-use brunovsky_lie::numeric::JIT_AFTER_EVALUATIONS;
+use brunovsky_lie::JIT_AFTER_EVALUATIONS;
 use brunovsky_lie::{ControlAffine, LieError};
 use brunovsky_sym::{
-    Compiled, Enclosure, Evaluate, Expr, FastProgram, Interval, IntervalProgram, Symbol, compile, jacobian,
+    Compiled, Convergence, Enclosure, Evaluate, Expr, FastProgram, Interval, IntervalProgram, LineSearch,
+    Newton, NewtonStatus, NewtonSystem, NewtonWorkspace, Symbol, compile, inf_norm, jacobian,
 };
-use nalgebra::{Complex, DMatrix, DVector};
+use nalgebra::{DMatrix, DVector};
 
 use crate::error::ControlError;
+use crate::poles::Complex64;
 
 /// Default relative tolerance for "a real part at zero":
 /// $|\operatorname{Re}\lambda| \le 10^{-6}\,\|A\|_F$ counts as zero.
@@ -71,9 +73,6 @@ use crate::error::ControlError;
 /// decay rates of the plants studied here (the pendulum's $b/2m = 0.25$ against
 /// $\|A\|_F \approx 9.9$ is $2.5\cdot10^{-2}$).
 pub const DEFAULT_ZERO_RTOL: f64 = 1e-6;
-
-/// A complex eigenvalue.
-pub type Complex64 = Complex<f64>;
 
 /// An axis-aligned box $[l_1, u_1] \times \dots \times [l_n, u_n]$ in state
 /// space (state order of the system), each interval finite with $l_i \le u_i$.
@@ -92,7 +91,7 @@ impl SearchBox {
     ///
     /// # Examples
     /// ```
-    /// use brunovsky_control::lyapunov::SearchBox;
+    /// use brunovsky_control::SearchBox;
     /// assert!(SearchBox::new(vec![(-1.0, 1.0)]).is_ok());
     /// assert!(SearchBox::new(vec![(1.0, -1.0)]).is_err());
     /// assert!(SearchBox::new(vec![]).is_err());
@@ -167,7 +166,7 @@ pub enum Stability {
 ///
 /// # Examples
 /// ```
-/// use brunovsky_control::lyapunov::{Complex64, Stability, classify};
+/// use brunovsky_control::{Complex64, Stability, classify};
 /// let l = [Complex64::new(-1.0, 2.0), Complex64::new(-1.0, -2.0)];
 /// assert_eq!(classify(&l, 1e-6, 1.0), Stability::ExponentiallyStable);
 /// let l = [Complex64::new(0.0, 3.0), Complex64::new(0.0, -3.0)];
@@ -396,12 +395,12 @@ impl TieredProgram {
     }
 }
 
-/// Bound parameter values of `sys` in the order of `sys.params`, or the typed error.
+/// Bound parameter values of `sys` in the order of `sys.params()`, or the typed error.
 pub(crate) fn bound_params(sys: &ControlAffine, what: &str) -> Result<(Vec<Symbol>, Vec<f64>), ControlError> {
     let mut names = vec![];
     let mut values = vec![];
     let mut missing = vec![];
-    for (p, v) in &sys.params {
+    for (p, v) in sys.params() {
         match v {
             Some(v) => {
                 names.push(p.clone());
@@ -426,18 +425,18 @@ pub(crate) fn bound_params(sys: &ControlAffine, what: &str) -> Result<(Vec<Symbo
 fn field_program_parts(sys: &ControlAffine, params: Vec<Symbol>) -> (Vec<Expr>, Vec<Expr>, Vec<Symbol>) {
     let field: Vec<Expr> = (0..sys.n())
         .map(|i| {
-            let mut e = sys.f[i].clone();
-            for (j, gj) in sys.g.iter().enumerate() {
-                e = e + &gj[i] * Expr::symbol(&sys.inputs[j]);
+            let mut e = sys.f()[i].clone();
+            for (j, gj) in sys.g().iter().enumerate() {
+                e = e + &gj[i] * Expr::symbol(&sys.inputs()[j]);
             }
             e
         })
         .collect();
-    let jac = jacobian(&field, &sys.states);
+    let jac = jacobian(&field, sys.states());
     let mut all = field.clone();
     all.extend(jac.into_iter().flatten());
-    let mut inputs: Vec<Symbol> = sys.states.clone();
-    inputs.extend(sys.inputs.iter().cloned());
+    let mut inputs: Vec<Symbol> = sys.states().to_vec();
+    inputs.extend(sys.inputs().iter().cloned());
     inputs.extend(params);
     (field, all, inputs)
 }
@@ -486,18 +485,13 @@ impl CompiledField {
     }
 }
 
-fn inf_norm(v: &[f64]) -> f64 {
-    v.iter()
-        .fold(0.0f64, |a, x| if x.is_nan() { f64::NAN } else { a.max(x.abs()) })
-}
-
 /// The search box has one interval per state and `u` one value per input (finite).
 fn check_box_and_input(sys: &ControlAffine, search_box: &SearchBox, u: &[f64]) -> Result<(), ControlError> {
     let n = sys.n();
     if search_box.dim() != n {
         return Err(ControlError::Shape {
             what: "search box".into(),
-            expected: format!("{n} intervals (one per state of `{}`)", sys.name),
+            expected: format!("{n} intervals (one per state of `{}`)", sys.name()),
             got: format!("{}", search_box.dim()),
         });
     }
@@ -508,7 +502,7 @@ fn check_input(sys: &ControlAffine, u: &[f64]) -> Result<(), ControlError> {
     if u.len() != sys.m() {
         return Err(ControlError::Shape {
             what: "constant input u".into(),
-            expected: format!("{} entries (one per input of `{}`)", sys.m(), sys.name),
+            expected: format!("{} entries (one per input of `{}`)", sys.m(), sys.name()),
             got: format!("{}", u.len()),
         });
     }
@@ -564,7 +558,7 @@ fn linearization(n: usize, x: &[f64], fj: &[f64], rtol: f64) -> Result<Equilibri
 ///
 /// # Examples
 /// ```
-/// use brunovsky_control::lyapunov::{Stability, linearize_at};
+/// use brunovsky_control::{Stability, linearize_at};
 /// use brunovsky_plants::Pendulum;
 /// let sys = Pendulum::default().control_affine();
 /// let eq = linearize_at(&sys, &[std::f64::consts::PI, 0.0], &[0.0], 1e-10, 1e-6).unwrap();
@@ -580,7 +574,7 @@ pub fn linearize_at(
     if x_e.len() != sys.n() {
         return Err(ControlError::Shape {
             what: "equilibrium x_e".into(),
-            expected: format!("{} entries (one per state of `{}`)", sys.n(), sys.name),
+            expected: format!("{} entries (one per state of `{}`)", sys.n(), sys.name()),
             got: format!("{}", x_e.len()),
         });
     }
@@ -657,8 +651,9 @@ pub fn find_equilibria(
         .iter()
         .map(|(l, u)| (u - l).max(1.0))
         .collect();
+    let mut ws = NewtonWorkspace::new(n);
     for x0 in &starts {
-        match newton(&mut field, x0, opts, search_box, &widths) {
+        match newton(&mut field, x0, opts, search_box, &widths, &mut ws) {
             NewtonOutcome::Converged(x, r) => {
                 converged += 1;
                 if !search_box.contains(&x) {
@@ -697,7 +692,7 @@ pub fn find_equilibria(
         return Err(ControlError::FieldNotEvaluable {
             what: format!(
                 "F of `{}` at every one of the {} starts in the box",
-                sys.name,
+                sys.name(),
                 starts.len()
             ),
             value,
@@ -808,101 +803,105 @@ enum NewtonOutcome {
     Failed,
 }
 
+/// $F$ and $J$ of the equilibrium search for [`brunovsky_sym::Newton`]: iterates more than 10
+/// box widths outside the box are refused (divergence), and a singular $J$ takes the least-squares
+/// step (SVD, singular values below $10^{-13}\sigma_{\max}$ dropped).
+struct EquilibriumSystem<'a> {
+    field: &'a mut CompiledField,
+    bx: &'a SearchBox,
+    widths: &'a [f64],
+    /// The start's $F$ comes from the $F$-and-$J$ program (as the first Jacobian will).
+    start: bool,
+}
+
+impl NewtonSystem for EquilibriumSystem<'_> {
+    fn residual(&mut self, x: &[f64], f: &mut [f64]) {
+        if std::mem::take(&mut self.start) {
+            let n = f.len();
+            f.copy_from_slice(&self.field.eval_fj(x)[..n]);
+        } else {
+            self.field.eval_f(x, f);
+        }
+    }
+
+    fn jacobian(&mut self, x: &[f64], f: &mut [f64], j: &mut [f64]) {
+        let n = f.len();
+        let fj = self.field.eval_fj(x);
+        f.copy_from_slice(&fj[..n]);
+        j.copy_from_slice(&fj[n..]);
+    }
+
+    fn admissible(&mut self, x: &[f64]) -> bool {
+        !x.iter()
+            .zip(self.bx.bounds())
+            .zip(self.widths)
+            .any(|((&v, &(l, u)), w)| v < l - 10.0 * w || v > u + 10.0 * w)
+    }
+
+    fn singular_step(&mut self, j: &[f64], f: &[f64], step: &mut [f64]) -> bool {
+        let n = f.len();
+        let svd = DMatrix::<f64>::from_row_slice(n, n, j).svd(true, true);
+        let smax = svd.singular_values.max();
+        match svd
+            .solve(&DVector::from_column_slice(f), 1e-13 * smax)
+            .ok()
+            .filter(|d| d.iter().all(|v| v.is_finite()))
+        {
+            Some(d) => {
+                step.copy_from_slice(d.as_slice());
+                true
+            }
+            None => false,
+        }
+    }
+}
+
+/// Damped Newton from `x0` ([`find_equilibria`]'s rules): converged when $\|F\|_\infty \le$
+/// `residual_tol` and the step is at the rounding level $10^{-14}(1 + \|x\|_\infty)$, or when
+/// the iteration stops (no decrease, iteration cap, singular $J$ without a least-squares step)
+/// with the residual already below `residual_tol`; halving line search that accepts an equal
+/// residual once below `residual_tol`; a non-finite $J$ or leaving the box by 10 widths fails.
 fn newton(
     field: &mut CompiledField,
     x0: &[f64],
     opts: &EquilibriumSearch,
     bx: &SearchBox,
     widths: &[f64],
+    ws: &mut NewtonWorkspace,
 ) -> NewtonOutcome {
-    let n = x0.len();
+    let newton = Newton {
+        tol: opts.residual_tol,
+        max_iterations: opts.max_iterations,
+        line_search: LineSearch::Halving {
+            max_trials: 30,
+            accept_equal_at_tol: true,
+        },
+        convergence: Convergence::ResidualAndStep { step_rtol: 1e-14 },
+        stall_step_rtol: None,
+        accept_at_floor: true,
+        require_finite_jacobian: true,
+    };
+    let mut sys = EquilibriumSystem {
+        field,
+        bx,
+        widths,
+        start: true,
+    };
     let mut x = x0.to_vec();
-    let mut fx = vec![0.0; n];
-    let mut trial = vec![0.0; n];
-    let fj = field.eval_fj(&x);
-    let mut r = inf_norm(&fj[..n]);
-    if !r.is_finite() {
-        return NewtonOutcome::NonFiniteStart(
-            fj[..n]
+    // the options were validated by `find_equilibria` (residual_tol finite and > 0, max_iterations >= 1)
+    let Ok(rep) = newton.solve(&mut sys, &mut x, ws) else {
+        return NewtonOutcome::Failed;
+    };
+    match rep.status {
+        NewtonStatus::Converged => NewtonOutcome::Converged(x, rep.residual),
+        NewtonStatus::NonFinite if rep.iterations == 0 => NewtonOutcome::NonFiniteStart(
+            ws.residual()
                 .iter()
                 .copied()
                 .find(|v| !v.is_finite())
                 .unwrap_or(f64::NAN),
-        );
-    }
-    let mut j = DMatrix::<f64>::from_row_slice(n, n, &fj[n..]);
-    fx.copy_from_slice(&fj[..n]);
-    // leaving the box by more than 10 widths counts as divergence
-    let far = |x: &[f64]| {
-        x.iter()
-            .zip(bx.bounds())
-            .zip(widths)
-            .any(|((&v, &(l, u)), w)| v < l - 10.0 * w || v > u + 10.0 * w)
-    };
-    for _ in 0..opts.max_iterations {
-        if !j.iter().all(|v| v.is_finite()) {
-            return NewtonOutcome::Failed;
-        }
-        let rhs = DVector::from_column_slice(&fx);
-        let step = j
-            .clone()
-            .lu()
-            .solve(&rhs)
-            .filter(|d| d.iter().all(|v| v.is_finite()))
-            .or_else(|| {
-                let svd = j.clone().svd(true, true);
-                let smax = svd.singular_values.max();
-                svd.solve(&rhs, 1e-13 * smax)
-                    .ok()
-                    .filter(|d| d.iter().all(|v| v.is_finite()))
-            });
-        let Some(dx) = step else {
-            return if r <= opts.residual_tol {
-                NewtonOutcome::Converged(x, r)
-            } else {
-                NewtonOutcome::Failed
-            };
-        };
-        // converged: residual below tolerance and the Newton step at the rounding level
-        // (iterating on lets a multiple root, where convergence is linear, get closer)
-        if r <= opts.residual_tol && inf_norm(dx.as_slice()) <= 1e-14 * (1.0 + inf_norm(&x)) {
-            return NewtonOutcome::Converged(x, r);
-        }
-        let mut s = 1.0;
-        let mut accepted = false;
-        for _ in 0..30 {
-            for i in 0..n {
-                trial[i] = x[i] - s * dx[i];
-            }
-            field.eval_f(&trial, &mut fx);
-            let rt = inf_norm(&fx);
-            if rt.is_finite() && (rt < r || (r <= opts.residual_tol && rt <= r)) {
-                x.copy_from_slice(&trial);
-                r = rt;
-                accepted = true;
-                break;
-            }
-            s *= 0.5;
-        }
-        if !accepted {
-            // no decrease: at the rounding floor if already converged
-            return if r <= opts.residual_tol {
-                NewtonOutcome::Converged(x, r)
-            } else {
-                NewtonOutcome::Failed
-            };
-        }
-        if far(&x) {
-            return NewtonOutcome::Failed;
-        }
-        let fj = field.eval_fj(&x);
-        fx.copy_from_slice(&fj[..n]);
-        j = DMatrix::<f64>::from_row_slice(n, n, &fj[n..]);
-    }
-    if r <= opts.residual_tol {
-        NewtonOutcome::Converged(x, r)
-    } else {
-        NewtonOutcome::Failed
+        ),
+        _ => NewtonOutcome::Failed,
     }
 }
 
@@ -1139,7 +1138,7 @@ pub const MAX_UNRESOLVED_LISTED: usize = 32;
 ///
 /// # Examples
 /// ```
-/// use brunovsky_control::lyapunov::{CertifyOptions, SearchBox, certify_equilibria};
+/// use brunovsky_control::{CertifyOptions, SearchBox, certify_equilibria};
 /// use brunovsky_plants::Pendulum;
 /// let sys = Pendulum::default().control_affine();
 /// let bx = SearchBox::new(vec![(-10.0, 10.0), (-2.0, 2.0)]).unwrap();

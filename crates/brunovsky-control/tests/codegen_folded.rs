@@ -37,7 +37,7 @@ const GAINS: [f64; 4] = [-24.0, -50.0, -35.0, -10.0];
 #[test]
 fn folded_c_and_rust_compute_the_controllers_u() {
     let sys = FlexibleJoint::default().control_affine();
-    let h = sys.outputs[0].clone();
+    let h = sys.outputs()[0].clone();
     let placement = Placement::Gains(GAINS.to_vec());
     let c = generate_folded(
         &sys,

@@ -10,8 +10,8 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::f64::consts::PI;
 
-use brunovsky_control::feedback::{FeedbackLinearizingController, LinearizedLoop, SineOutput};
-use brunovsky_control::io_linearization::IoLinearizingController;
+use brunovsky_control::IoLinearizingController;
+use brunovsky_control::{FeedbackLinearizingController, LinearizedLoop, SineOutput};
 use brunovsky_ode::Rhs;
 use brunovsky_plants::{FlexibleJoint, Pendulum};
 use brunovsky_sym::Expr;
@@ -42,7 +42,7 @@ static GLOBAL: Counting = Counting;
 fn controller_and_loop_do_not_allocate_per_call() {
     let sys = FlexibleJoint::default().control_affine();
     let ctrl =
-        FeedbackLinearizingController::<4>::with_poles(&sys, &sys.outputs[0], &[-1.0, -2.0, -3.0, -4.0])
+        FeedbackLinearizingController::<4>::with_poles(&sys, &sys.outputs()[0], &[-1.0, -2.0, -3.0, -4.0])
             .unwrap();
     let yd = SineOutput {
         offset: 0.0,

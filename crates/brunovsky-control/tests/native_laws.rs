@@ -27,7 +27,7 @@ fn same(a: f64, b: f64) -> bool {
 fn controller_laws_native_equal_the_interpreter_bit_for_bit() {
     let sys = FlexibleJoint::default().control_affine();
     let ctrl =
-        FeedbackLinearizingController::<4>::with_poles(&sys, &sys.outputs[0], &[-1.0, -2.0, -3.0, -4.0])
+        FeedbackLinearizingController::<4>::with_poles(&sys, &sys.outputs()[0], &[-1.0, -2.0, -3.0, -4.0])
             .unwrap();
     assert_eq!(ctrl.backend(), Backend::Native);
     let reg = FastProgram::interpreted(ctrl.law_program().clone());
