@@ -78,7 +78,7 @@ impl DynOutputReference for SineOutput {
 /// use brunovsky_control::DynLinearizingController;
 /// use brunovsky_plants::FlexibleJoint;
 /// let sys = FlexibleJoint::default().control_affine();
-/// let ctrl = DynLinearizingController::with_poles(&sys, &sys.outputs[0], &[-1.0, -2.0, -3.0, -4.0]).unwrap();
+/// let ctrl = DynLinearizingController::with_poles(&sys, &sys.outputs()[0], &[-1.0, -2.0, -3.0, -4.0]).unwrap();
 /// assert_eq!(ctrl.n(), 4);
 /// assert_eq!(ctrl.gains().as_slice(), &[-24.0, -50.0, -35.0, -10.0]);
 /// assert!(ctrl.control(&[0.1, 0.2, 0.3, 0.4]).is_finite());
@@ -268,7 +268,7 @@ impl DynControlLaw for DynTracking<'_> {
 /// use brunovsky_plants::FlexibleJoint;
 /// use nalgebra::DVector;
 /// let sys = FlexibleJoint::default().control_affine();
-/// let ctrl = DynLinearizingController::with_poles(&sys, &sys.outputs[0], &[-1.0, -2.0, -3.0, -4.0]).unwrap();
+/// let ctrl = DynLinearizingController::with_poles(&sys, &sys.outputs()[0], &[-1.0, -2.0, -3.0, -4.0]).unwrap();
 /// let mut lp = DynLinearizedLoop::new(&sys, &ctrl, None).unwrap();
 /// let x = DVector::from_vec(vec![0.1, 0.2, 0.3, 0.4]);
 /// let mut dx = DVector::zeros(4);
