@@ -59,7 +59,9 @@ mod trajectory;
 pub use claims::{
     Claim, ClaimEntry, ClaimParams, ClaimResult, ClaimValue, ClaimsFile, Derived, check_claims,
 };
-pub use codegen::{CodegenOptions, Placement, SUMMARY_EXPR_CHARS, c_identifier, generate, is_c_identifier};
+pub use codegen::{
+    CodegenOptions, Placement, SUMMARY_EXPR_CHARS, c_identifier, generate, generate_folded, is_c_identifier,
+};
 pub use computed_torque::{
     ComputedTorque, TrackingRun, error_dynamics, mass_error, simulate_computed_torque, with_relative_errors,
 };
