@@ -408,10 +408,12 @@ impl FeedbackLinearization {
         let map: HashMap<Symbol, Expr> = values.iter().map(|(p, v)| (p.clone(), num_expr(*v))).collect();
         let sub = |e: &Expr| e.subs(&map);
         let t: Vec<Expr> = self.t.iter().map(sub).collect();
-        // compile the smaller of the nested and the expanded form of each
-        let small = |e: Expr| {
-            let x = e.expand();
-            if x.node_count() < e.node_count() { x } else { e }
+        // compile the smaller of the nested and the expanded form of each; the expansion is
+        // tried within the budget of the printed `alpha (expanded)`: a derived alpha of 10^4
+        // DAG nodes (10 states) expands into millions of monomials, never the smaller form
+        let small = |e: Expr| match e.expand_within(crate::derivation::EXPANDED_ALPHA_BUDGET) {
+            Some(x) if x.node_count() < e.node_count() => x,
+            _ => e,
         };
         let ab = [small(sub(&self.alpha)), small(sub(&self.beta))];
         let jac: Vec<Expr> = self.jacobian.concat().iter().map(sub).collect();
