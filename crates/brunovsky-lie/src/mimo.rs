@@ -41,7 +41,9 @@
 use brunovsky_sym::Expr;
 use brunovsky_sym::modular::{ModularRank, modular_ranks};
 
-use crate::distribution::{MAX_LISTED_POINTS, at_point, columns_to_rows, eval_columns, symbolic_rank_with};
+use crate::distribution::{
+    MAX_LISTED_POINTS, at_point, columns_to_rows, eval_columns, per_point, symbolic_rank_with,
+};
 use crate::lie::{BracketTable, determinant, submatrix, tidy};
 use crate::linearizability::{FailReason, FailingPoint, Verdict};
 use crate::numeric::{NumFn, RankTolerance, equilibration_scales, numeric_rank_scaled};
@@ -551,15 +553,13 @@ fn sampled_max_rank(
     let (ok, _) = evaluate(sys, fields, sample)?;
     let mats: Vec<Vec<Vec<f64>>> = ok.iter().map(|(_, m)| m.clone()).collect();
     let (rs, cs) = equilibration_scales(&mats);
-    let mut best = 0;
-    for (x, rows) in &ok {
-        best = best.max(
-            numeric_rank_scaled(rows, &rs, &cs, tol)
-                .map_err(|e| at_point(e, x))?
-                .rank,
-        );
-    }
-    Ok(best)
+    let pts: Vec<Vec<f64>> = ok.iter().map(|(x, _)| x.clone()).collect();
+    let ranks = per_point(&pts, &mats, |x, rows| {
+        Ok(numeric_rank_scaled(rows, &rs, &cs, tol)
+            .map_err(|e| at_point(e, x))?
+            .rank)
+    })?;
+    Ok(ranks.into_iter().max().unwrap_or(0))
 }
 
 /// The sampled ranks of `fields` (deficient points with their rank, undefined points, and
@@ -575,12 +575,15 @@ fn sampled_ranks(
     let (ok, bad) = evaluate(sys, fields, sample)?;
     let mats: Vec<Vec<Vec<f64>>> = ok.iter().map(|(_, m)| m.clone()).collect();
     let (rs, cs) = equilibration_scales(&mats);
+    let pts: Vec<Vec<f64>> = ok.iter().map(|(x, _)| x.clone()).collect();
+    let ranks = per_point(&pts, &mats, |x, rows| {
+        Ok(numeric_rank_scaled(rows, &rs, &cs, tol)
+            .map_err(|e| at_point(e, x))?
+            .rank)
+    })?;
     let mut deficient = vec![];
     let mut reached = false;
-    for (x, rows) in &ok {
-        let r = numeric_rank_scaled(rows, &rs, &cs, tol)
-            .map_err(|e| at_point(e, x))?
-            .rank;
+    for ((x, _), r) in ok.iter().zip(ranks) {
         if r < generic {
             deficient.push((x.clone(), r));
         } else {
@@ -655,13 +658,17 @@ fn involutivity(
     let (ok, _) = evaluate(sys, &all, sample)?;
     let mats: Vec<Vec<Vec<f64>>> = ok.iter().map(|(_, m)| m.clone()).collect();
     let (rs, cs) = equilibration_scales(&mats);
-    let mut failing = vec![];
-    for (x, rows) in &ok {
+    let pts: Vec<Vec<f64>> = ok.iter().map(|(x, _)| x.clone()).collect();
+    let ranks = per_point(&pts, &mats, |x, rows| {
         let d_rows: Vec<Vec<f64>> = rows.iter().map(|r| r[..k].to_vec()).collect();
         let dr = numeric_rank_scaled(&d_rows, &rs, &cs[..k], tol).map_err(|e| at_point(e, x))?;
         let ar = numeric_rank_scaled(rows, &rs, &cs, tol).map_err(|e| at_point(e, x))?;
-        if ar.rank > dr.rank {
-            failing.push((x.clone(), dr.rank, ar.rank));
+        Ok((dr.rank, ar.rank))
+    })?;
+    let mut failing = vec![];
+    for ((x, _), (dr, ar)) in ok.iter().zip(ranks) {
+        if ar > dr {
+            failing.push((x.clone(), dr, ar));
         }
     }
     if !decided && involutive {

@@ -339,9 +339,11 @@ pub fn vector_relative_degree(
         }
         // the decision is invariant to the units of the outputs (rows) and inputs (columns)
         let (row_scale, col_scale) = crate::numeric::equilibration_scales(&mats);
-        for (x, rows) in sample.points.iter().zip(&mats) {
-            let info = crate::numeric::numeric_rank_scaled(rows, &row_scale, &col_scale, tol)
-                .map_err(|e| crate::distribution::at_point(e, x))?;
+        let infos = crate::distribution::per_point(&sample.points, &mats, |x, rows| {
+            crate::numeric::numeric_rank_scaled(rows, &row_scale, &col_scale, tol)
+                .map_err(|e| crate::distribution::at_point(e, x))
+        })?;
+        for (x, info) in sample.points.iter().zip(infos) {
             if info.rank < full {
                 singular.push(PointRank { x: x.clone(), info });
             }
