@@ -462,13 +462,12 @@ impl Distribution {
         let undefined_count = undefined.len();
         // one scaling for Delta and Delta with its brackets (rows shared, columns per field)
         let (row_scale, col_scale) = equilibration_scales(&mats);
-        let ranks = per_point(&pts, &mats, |x, rows| {
-            let d_rows: Vec<Vec<f64>> = rows.iter().map(|r| r[..k].to_vec()).collect();
-            let d =
-                numeric_rank_scaled(&d_rows, &row_scale, &col_scale[..k], tol).map_err(|e| at_point(e, x))?;
-            let a = numeric_rank_scaled(rows, &row_scale, &col_scale, tol).map_err(|e| at_point(e, x))?;
-            Ok((x.clone(), d, a))
-        })?;
+        let ranks: Vec<(Vec<f64>, RankInfo, RankInfo)> =
+            span_and_augmented_ranks(&pts, &mats, k, &row_scale, &col_scale, tol)?
+                .into_iter()
+                .zip(&pts)
+                .map(|((d, a), x)| (x.clone(), d, a))
+                .collect();
         let generic = symbolic
             .rank
             .unwrap_or_else(|| ranks.iter().map(|(_, d, _)| d.rank).max().unwrap_or(0));
@@ -654,6 +653,25 @@ pub(crate) fn per_point<T: Send>(
         pts.iter().zip(mats).map(|(x, m)| f(x, m)).collect()
     };
     results.into_iter().collect()
+}
+
+/// The involutivity test at every sample point: the numeric rank of the first `k` columns
+/// (the distribution) and of all columns (the distribution with its brackets), under one
+/// scaling, in point order (on rayon's pool for long passes, see [`per_point`]).
+pub(crate) fn span_and_augmented_ranks(
+    pts: &[Vec<f64>],
+    mats: &[Vec<Vec<f64>>],
+    k: usize,
+    row_scale: &[f64],
+    col_scale: &[f64],
+    tol: RankTolerance,
+) -> Result<Vec<(RankInfo, RankInfo)>, LieError> {
+    per_point(pts, mats, |x, rows| {
+        let d_rows: Vec<Vec<f64>> = rows.iter().map(|r| r[..k].to_vec()).collect();
+        let d = numeric_rank_scaled(&d_rows, row_scale, &col_scale[..k], tol).map_err(|e| at_point(e, x))?;
+        let a = numeric_rank_scaled(rows, row_scale, col_scale, tol).map_err(|e| at_point(e, x))?;
+        Ok((d, a))
+    })
 }
 
 /// Evaluates `k` concatenated columns of length `n` and returns the rows.

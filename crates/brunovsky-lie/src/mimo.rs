@@ -42,7 +42,8 @@ use brunovsky_sym::Expr;
 use brunovsky_sym::modular::{ModularRank, modular_ranks};
 
 use crate::distribution::{
-    MAX_LISTED_POINTS, at_point, columns_to_rows, eval_columns, per_point, symbolic_rank_with,
+    MAX_LISTED_POINTS, at_point, columns_to_rows, eval_columns, per_point, span_and_augmented_ranks,
+    symbolic_rank_with,
 };
 use crate::lie::{BracketTable, determinant, submatrix, tidy};
 use crate::linearizability::{FailReason, FailingPoint, Verdict};
@@ -544,22 +545,35 @@ fn evaluate(
     Ok((ok, bad))
 }
 
+/// The numeric rank of `fields` at every sample point where they are finite (one
+/// equilibration for the whole sample): `(point, rank)` pairs in sample order, and the points
+/// where an entry is not finite.
+type PointRanks = (Vec<(Vec<f64>, usize)>, Vec<Vec<f64>>);
+fn point_ranks(
+    sys: &ControlAffine,
+    fields: &[Vec<Expr>],
+    sample: &crate::region::Sample,
+    tol: RankTolerance,
+) -> Result<PointRanks, LieError> {
+    let (ok, bad) = evaluate(sys, fields, sample)?;
+    let (pts, mats): (Vec<Vec<f64>>, Vec<Vec<Vec<f64>>>) = ok.into_iter().unzip();
+    let (rs, cs) = equilibration_scales(&mats);
+    let ranks = per_point(&pts, &mats, |x, rows| {
+        Ok(numeric_rank_scaled(rows, &rs, &cs, tol)
+            .map_err(|e| at_point(e, x))?
+            .rank)
+    })?;
+    Ok((pts.into_iter().zip(ranks).collect(), bad))
+}
+
 fn sampled_max_rank(
     sys: &ControlAffine,
     fields: &[Vec<Expr>],
     sample: &crate::region::Sample,
     tol: RankTolerance,
 ) -> Result<usize, LieError> {
-    let (ok, _) = evaluate(sys, fields, sample)?;
-    let mats: Vec<Vec<Vec<f64>>> = ok.iter().map(|(_, m)| m.clone()).collect();
-    let (rs, cs) = equilibration_scales(&mats);
-    let pts: Vec<Vec<f64>> = ok.iter().map(|(x, _)| x.clone()).collect();
-    let ranks = per_point(&pts, &mats, |x, rows| {
-        Ok(numeric_rank_scaled(rows, &rs, &cs, tol)
-            .map_err(|e| at_point(e, x))?
-            .rank)
-    })?;
-    Ok(ranks.into_iter().max().unwrap_or(0))
+    let (ranks, _) = point_ranks(sys, fields, sample, tol)?;
+    Ok(ranks.into_iter().map(|(_, r)| r).max().unwrap_or(0))
 }
 
 /// The sampled ranks of `fields` (deficient points with their rank, undefined points, and
@@ -572,25 +586,9 @@ fn sampled_ranks(
     sample: &crate::region::Sample,
     tol: RankTolerance,
 ) -> Result<SampledRanks, LieError> {
-    let (ok, bad) = evaluate(sys, fields, sample)?;
-    let mats: Vec<Vec<Vec<f64>>> = ok.iter().map(|(_, m)| m.clone()).collect();
-    let (rs, cs) = equilibration_scales(&mats);
-    let pts: Vec<Vec<f64>> = ok.iter().map(|(x, _)| x.clone()).collect();
-    let ranks = per_point(&pts, &mats, |x, rows| {
-        Ok(numeric_rank_scaled(rows, &rs, &cs, tol)
-            .map_err(|e| at_point(e, x))?
-            .rank)
-    })?;
-    let mut deficient = vec![];
-    let mut reached = false;
-    for ((x, _), r) in ok.iter().zip(ranks) {
-        if r < generic {
-            deficient.push((x.clone(), r));
-        } else {
-            reached = true;
-        }
-    }
-    let drops = !ok.is_empty() && !reached;
+    let (ranks, bad) = point_ranks(sys, fields, sample, tol)?;
+    let drops = !ranks.is_empty() && ranks.iter().all(|(_, r)| *r < generic);
+    let deficient: Vec<(Vec<f64>, usize)> = ranks.into_iter().filter(|(_, r)| *r < generic).collect();
     Ok((deficient, bad, drops))
 }
 
@@ -656,19 +654,13 @@ fn involutivity(
     let mut all = d.fields.clone();
     all.extend(nonzero.iter().map(|(_, _, br)| br.clone()));
     let (ok, _) = evaluate(sys, &all, sample)?;
-    let mats: Vec<Vec<Vec<f64>>> = ok.iter().map(|(_, m)| m.clone()).collect();
+    let (pts, mats): (Vec<Vec<f64>>, Vec<Vec<Vec<f64>>>) = ok.into_iter().unzip();
     let (rs, cs) = equilibration_scales(&mats);
-    let pts: Vec<Vec<f64>> = ok.iter().map(|(x, _)| x.clone()).collect();
-    let ranks = per_point(&pts, &mats, |x, rows| {
-        let d_rows: Vec<Vec<f64>> = rows.iter().map(|r| r[..k].to_vec()).collect();
-        let dr = numeric_rank_scaled(&d_rows, &rs, &cs[..k], tol).map_err(|e| at_point(e, x))?;
-        let ar = numeric_rank_scaled(rows, &rs, &cs, tol).map_err(|e| at_point(e, x))?;
-        Ok((dr.rank, ar.rank))
-    })?;
+    let ranks = span_and_augmented_ranks(&pts, &mats, k, &rs, &cs, tol)?;
     let mut failing = vec![];
-    for ((x, _), (dr, ar)) in ok.iter().zip(ranks) {
-        if ar > dr {
-            failing.push((x.clone(), dr, ar));
+    for (x, (dr, ar)) in pts.into_iter().zip(ranks) {
+        if ar.rank > dr.rank {
+            failing.push((x, dr.rank, ar.rank));
         }
     }
     if !decided && involutive {
