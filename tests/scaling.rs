@@ -96,3 +96,24 @@ fn poly_chain_7_states() {
 fn pendulum_chain_8_states() {
     check(Family::PendulumChain, 8);
 }
+
+#[test]
+fn singular_set_excluded_by_certificate_is_said_so() {
+    // poly_chain n = 5: det M = (x1^2/10 + 2)^5 depends on x1; the interval certificate excludes
+    // its zero set on the box, while the generic rank and involutivity are decided by the
+    // randomized test, so the verdict's method is "randomized". The summary named the state-free
+    // case then, which is not what happened.
+    let sys = load_family(Family::PolyChain, 5).expect("family loads");
+    let region = Region::cube(5, -2.0, 2.0).unwrap();
+    let d = Derivation::run(&sys, None, &region).expect("derivation runs");
+    assert!(d.linearizability.singular_set_excluded);
+    let text = d.to_text();
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("singular set excluded on the region"))
+        .expect("the summary line");
+    assert_eq!(
+        line,
+        "singular set excluded on the region: true (certified on the box by interval arithmetic)"
+    );
+}

@@ -263,7 +263,15 @@ impl Derivation {
                 format!(
                     "singular set excluded on the region: {}{}",
                     lin.singular_set_excluded,
-                    if lin.singular_set_excluded && lin.method.label() == "certified" {
+                    // the verdict's method is the weakest of its parts (a randomized generic
+                    // rank with a certified singular set is "randomized"): ask the scans
+                    if lin.singular_set_excluded
+                        && lin
+                            .det_scan
+                            .iter()
+                            .chain(&lin.distribution_scan)
+                            .any(|sc| sc.certified_nonzero())
+                    {
                         " (certified on the box by interval arithmetic)"
                     } else if lin.singular_set_excluded {
                         " (det M and the distribution's minor are free of the states)"
