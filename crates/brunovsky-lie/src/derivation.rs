@@ -194,8 +194,13 @@ impl Derivation {
         push(
             &mut s,
             format!(
-                "rank M = n generically: {} ({}); det M depends on x: {}; rank-deficient sample points: {} of {}",
-                c.full_rank, c.method, c.det_depends_on_states, c.region.deficient_count, c.region.points
+                "rank M = n generically: {} ({}); det M depends on x: {}; rank-deficient sample points: {} of {}{}",
+                c.full_rank,
+                c.method,
+                c.det_depends_on_states,
+                c.region.deficient_count,
+                c.region.points,
+                settled_text(c.region.settled, "rank n at every point")
             ),
         );
         for p in c.region.deficient.iter().take(LISTED) {
@@ -225,7 +230,13 @@ impl Derivation {
                 ),
             );
         }
-        let where_fails = if inv.failing_count == 0 {
+        let where_fails = if inv.failing_count == 0 && inv.settled.is_settled() {
+            format!(
+                "no bracket leaves the span at any of the {} sample points{}",
+                inv.points,
+                settled_text(inv.settled, "involutivity at every point (it holds generically)")
+            )
+        } else if inv.failing_count == 0 {
             format!(
                 "no bracket leaves the span at any of the {} sample points",
                 inv.points
@@ -455,7 +466,33 @@ impl Derivation {
         }
         if let Some(rt) = &self.round_trip {
             let unconverged = rt.newton_failure_count - rt.newton_other_preimage_count;
-            let newton = if unconverged > 0
+            let newton = if rt.newton_outside_count > 0 || rt.newton_inaccurate_count > 0 {
+                // a preimage off the region refutes nothing on it: said apart
+                let parts: Vec<String> = [
+                    (
+                        unconverged - rt.newton_outside_count - rt.newton_inaccurate_count,
+                        "did not converge",
+                    ),
+                    (
+                        rt.newton_inaccurate_count,
+                        "reached x only to within Newton's accuracy there (an ill-conditioned Jacobian)",
+                    ),
+                    (
+                        rt.newton_other_preimage_count,
+                        "reached another preimage in the region",
+                    ),
+                    (rt.newton_outside_count, "reached a preimage off the region"),
+                ]
+                .iter()
+                .filter(|(k, _)| *k > 0)
+                .map(|(k, w)| format!("{k} {w}"))
+                .collect();
+                format!(
+                    "Newton failures {} ({})",
+                    rt.newton_failure_count,
+                    parts.join(", ")
+                )
+            } else if unconverged > 0
                 && rt.newton_other_preimage_count == 0
                 && rt.closed_form_max_error.is_some()
             {
@@ -472,10 +509,15 @@ impl Derivation {
             } else {
                 format!("Newton failures {}", rt.newton_failure_count)
             };
+            let settled = if rt.settled.is_settled() {
+                ", the random points only, as a numeric cross-check: every pivot is a nonzero number and T is entire, so T is a bijection of R^n"
+            } else {
+                ""
+            };
             push(
                 &mut s,
                 format!(
-                    "T^-1(T(x)) = x on the sample (closed form; Newton from the region's centre): {} ({} points; {newton}; closed-form failures {})",
+                    "T^-1(T(x)) = x on the sample (closed form; Newton from the region's centre): {} ({} points{settled}; {newton}; closed-form failures {})",
                     rt.holds,
                     rt.points,
                     rt.closed_form_failures.len()
@@ -644,4 +686,17 @@ fn matrix_rows(m: &nalgebra::DMatrix<f64>) -> Vec<Vec<f64>> {
 pub(crate) fn point_text(x: &[f64]) -> String {
     let parts: Vec<String> = x.iter().map(|v| format!("{:.6}", v)).collect();
     format!("({})", parts.join(", "))
+}
+
+/// The words after a settled pass's point count: which points were used and why no grid
+/// (`then`: what the exact analysis gives at every point); "" when not settled.
+fn settled_text(settled: crate::Settled, then: &str) -> String {
+    if settled.is_settled() {
+        format!(
+            " (the random points only, as a numeric cross-check: entire entries and {} give {then})",
+            settled.reason()
+        )
+    } else {
+        String::new()
+    }
 }

@@ -29,7 +29,7 @@ use crate::lie::{BracketTable, SIMPLIFIED_MINORS_UP_TO, determinant, submatrix, 
 use crate::numeric::{
     NumFn, PointRank, RankInfo, RankTolerance, equilibration_scales, numeric_rank, numeric_rank_scaled,
 };
-use crate::region::{Region, SampledParams};
+use crate::region::{Region, Sample, SampledParams};
 use crate::system::ControlAffine;
 use crate::{LieError, Method, ZeroCheck};
 
@@ -84,6 +84,10 @@ pub struct RegionRank {
     pub min_relative_sigma: f64,
     /// How many points were evaluated.
     pub points: usize,
+    /// Whether the exact analysis settled the rank on the whole box before sampling (the
+    /// rank is then `generic_rank` at every point, and the sample is the region's
+    /// [`Region::cross_check`]: a numeric cross-check with no singular set to locate).
+    pub settled: Settled,
     /// The method of the sampled part.
     pub method: Method,
     /// Parameter values used for sampling.
@@ -155,6 +159,11 @@ pub struct InvolutivityReport {
     pub singular_count: usize,
     /// Number of sampled points.
     pub points: usize,
+    /// Whether the exact path settled every point of the box before sampling: the distribution
+    /// is involutive generically, its fields and brackets are entire and its rank is settled
+    /// on the box ([`Settled`]), so no point can fail. The sample is then the region's
+    /// [`Region::cross_check`] (no grid), a numeric cross-check.
+    pub settled: Settled,
     /// Parameter values used for sampling.
     pub params: SampledParams,
     /// Sample points where an entry of $\Delta$ or a bracket is not finite (a pole or a
@@ -255,7 +264,20 @@ impl Distribution {
     /// [`LieError::InvalidTolerance`] when `tol` fails [`RankTolerance::validate`]; a region that does not match the states, or a non-finite value.
     pub fn region_rank(&self, region: &Region, tol: RankTolerance) -> Result<RegionRank, LieError> {
         tol.validate()?;
+        let symbolic = self.symbolic_rank();
         let sample = region.sample_for(&self.states, &self.params)?;
+        let settled = rank_settled(
+            symbolic.witness.as_ref(),
+            &sample,
+            &self.states,
+            &region.bounds,
+            &self.fields,
+        );
+        let sample = if settled.is_settled() {
+            region.cross_check().sample_for(&self.states, &self.params)?
+        } else {
+            sample
+        };
         let n = self.states.len();
         let k = self.fields.len();
         let mut nf = NumFn::new(&self.fields.concat(), &self.states, &sample.params)?;
@@ -275,7 +297,6 @@ impl Distribution {
             })
         })?;
         let max_rank = ranks.iter().map(|r| r.info.rank).max().unwrap_or(0);
-        let symbolic = self.symbolic_rank();
         let generic_rank = symbolic.rank.unwrap_or(max_rank);
         let min_relative_sigma = ranks
             .iter()
@@ -292,6 +313,7 @@ impl Distribution {
             deficient_count,
             min_relative_sigma,
             points: sample.points.len(),
+            settled,
             method: sample.method(),
             params: SampledParams::from(&sample),
             row_scale,
@@ -443,8 +465,30 @@ impl Distribution {
                 b.in_span = verdict;
             }
         }
-        // ---- sampled path
+        // ---- sampled path (on the cross-check sample only when the exact path settled every
+        // point of the box: involutive generically, with a rank witness of Delta that is a
+        // nonzero number and entire fields and brackets, no point can fail)
         let sample = region.sample_for(&self.states, &self.params)?;
+        let involutive_generically = exact_decided
+            && brackets
+                .iter()
+                .all(|b| b.in_span.as_ref().is_some_and(|z| z.zero));
+        let settled = if involutive_generically && brackets.iter().all(|b| Expr::all_entire(&b.field)) {
+            rank_settled(
+                symbolic.witness.as_ref(),
+                &sample,
+                &self.states,
+                &region.bounds,
+                &self.fields,
+            )
+        } else {
+            Settled::No
+        };
+        let sample = if settled.is_settled() {
+            region.cross_check().sample_for(&self.states, &self.params)?
+        } else {
+            sample
+        };
         let mut all: Vec<Expr> = self.fields.concat();
         for b in &brackets {
             all.extend(b.field.iter().cloned());
@@ -513,6 +557,7 @@ impl Distribution {
             singular_points,
             singular_count,
             points: sample.points.len(),
+            settled,
             params: SampledParams::from(&sample),
             undefined: undefined.into_iter().take(MAX_LISTED_POINTS).collect(),
             undefined_count,
@@ -606,6 +651,106 @@ pub(crate) fn symbolic_rank_with(
         witness: None,
         method,
     }
+}
+
+/// Interval evaluations one quick certificate may spend when a sampled pass asks whether its
+/// rank witness is nonzero on the whole box ([`Settled::OnTheBox`]); when it does not succeed
+/// within them, the pass simply keeps its grid.
+pub const SETTLE_MAX_BOXES: usize = 64;
+
+/// Relative widening of the box on which [`Settled::OnTheBox`] is certified: each interval
+/// `[lo, hi]` grows by `SETTLE_MARGIN * max(1, |lo|, |hi|, hi - lo)` on both sides, so that a
+/// singular set on the box's edge (or just outside it, within numerical reach of the grid's
+/// edge points) keeps the grid.
+pub const SETTLE_MARGIN: f64 = 1e-6;
+
+/// How the exact analysis settled a sampled pass before it ran. A settled pass runs on the
+/// region's [`Region::cross_check`] (its random and user points, no grid): there is no
+/// singular set to locate, and the points remain an independent numeric cross-check.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Settled {
+    /// Not settled: the pass runs on the whole sample (grid, random and user points).
+    #[default]
+    No,
+    /// At every point of $\mathbb{R}^n$: the deciding scalar (a rank witness minor, every pivot of
+    /// a closed-form inverse) is a nonzero number for the sample's parameter values, and the
+    /// entries are entire ([`brunovsky_sym::Expr::is_entire`]).
+    Everywhere,
+    /// At every point of the box: the rank witness is certified nonzero there by interval
+    /// arithmetic ([`crate::certify_nonzero`], at most [`SETTLE_MAX_BOXES`] boxes, on the box
+    /// widened by [`SETTLE_MARGIN`]), and the entries are entire.
+    OnTheBox,
+}
+
+impl Settled {
+    /// `true` unless [`Settled::No`].
+    pub fn is_settled(self) -> bool {
+        self != Settled::No
+    }
+
+    /// Why, for the text of a verdict ("" when not settled).
+    pub fn reason(self) -> &'static str {
+        match self {
+            Settled::No => "",
+            Settled::Everywhere => "a rank witness minor that is a nonzero number",
+            Settled::OnTheBox => "a rank witness minor certified nonzero on the box by interval arithmetic",
+        }
+    }
+}
+
+/// Whether the rank of `fields` is settled on every point of the box by the exact analysis:
+/// every entry of `fields` is entire (defined and finite at every point), and `witness` (a
+/// nonzero minor of the generic size), with the sample's parameter values substituted exactly,
+/// is a nonzero rational number ([`Settled::Everywhere`]) or is certified nonzero on `bounds`
+/// by a quick interval certificate ([`Settled::OnTheBox`]). The rank is then the generic rank
+/// at every point of the box: at least that (the minor does not vanish there) and never more
+/// (the generic rank is the largest).
+pub(crate) fn rank_settled(
+    witness: Option<&Expr>,
+    sample: &Sample,
+    states: &[Symbol],
+    bounds: &[(f64, f64)],
+    fields: &[Vec<Expr>],
+) -> Settled {
+    let Some(w) = witness else { return Settled::No };
+    if !fields.iter().all(|f| Expr::all_entire(f)) {
+        return Settled::No;
+    }
+    let values: std::collections::HashMap<Symbol, Expr> = sample
+        .params
+        .iter()
+        .map(|(p, v)| (p.clone(), crate::system::num_expr(*v)))
+        .collect();
+    let w = if values.is_empty() {
+        w.clone()
+    } else {
+        w.subs(&values)
+    };
+    if let Some(r) = w.as_rational() {
+        return if r.is_zero() {
+            Settled::No
+        } else {
+            Settled::Everywhere
+        };
+    }
+    let opts = crate::certify::BoxOptions {
+        max_boxes: SETTLE_MAX_BOXES,
+        ..Default::default()
+    };
+    // on the box widened by SETTLE_MARGIN: a singular set on (or a rounding away from) the
+    // box's edge, such as cos x2 = 0 for a box edge typed as pi/2, leaves the grid in place
+    let widened: Vec<(f64, f64)> = bounds
+        .iter()
+        .map(|&(lo, hi)| {
+            let d = SETTLE_MARGIN * 1f64.max(lo.abs()).max(hi.abs()).max(hi - lo);
+            (lo - d, hi + d)
+        })
+        .collect();
+    let certified = sample.drawn.is_empty()
+        && bounds.len() == states.len()
+        && crate::certify::certify_nonzero(&w, states, &sample.params, &widened, &opts)
+            .is_ok_and(|c| c.nonzero);
+    if certified { Settled::OnTheBox } else { Settled::No }
 }
 
 /// Column fields -> rows of the `n x k` matrix.

@@ -427,7 +427,7 @@ pub fn check_linearizability(
             ));
         }
     }
-    let points = inv.points;
+    let points = sample.points.len();
     let generic_method = ctrl.method.and(inv.method);
     if by_certificate {
         reasons.push(

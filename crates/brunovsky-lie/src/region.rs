@@ -153,6 +153,23 @@ impl Region {
         }
     }
 
+    /// The cross-check sample of the box: its seeded random points and user points, without
+    /// the grid (same seed, so the same random points and drawn parameter values).
+    ///
+    /// The grid is what locates singular sets. A sampled pass whose question the exact
+    /// analysis has already settled on every point of the box (a rank witness that is a
+    /// nonzero number, fields defined everywhere) has no singular set to locate, so it runs on
+    /// this sample only, as an independent numeric cross-check of the exact answer. A box
+    /// without random or user points returns itself (the pass keeps its grid).
+    pub fn cross_check(&self) -> Region {
+        if self.random_points == 0 && self.points.is_empty() {
+            return self.clone();
+        }
+        let mut r = self.clone();
+        r.grid_per_axis = 0;
+        r
+    }
+
     /// All sample points: grid, then random, then user points.
     pub fn points(&self) -> Vec<Vec<f64>> {
         let n = self.dim();

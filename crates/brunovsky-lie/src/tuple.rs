@@ -10,11 +10,11 @@
 
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 
-use brunovsky_sym::{Expr, Symbol};
+use brunovsky_sym::{Expr, Symbol, inf_norm};
 use nalgebra::{DMatrix, DVector};
 
 use crate::compiled::CompiledTuple;
-use crate::distribution::{MAX_LISTED_POINTS, check_point};
+use crate::distribution::{MAX_LISTED_POINTS, Settled, check_point};
 use crate::inverse::{
     ClosedFormInverse, NewtonMaps, NewtonOptions, NewtonSolution, fresh_symbol, solve_closed_form,
 };
@@ -127,7 +127,8 @@ fn round_trip_holds(
 /// The sampled check $T^{-1}(T(x)) = x$ over a region.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RoundTripCheck {
-    /// Number of points: the region's sample, or every k-th of it when the sample times the
+    /// Number of points: the region's sample (its [`Region::cross_check`] when
+    /// `settled_exactly`), or every k-th of it when the sample times the
     /// size of $T$ and its Jacobian exceeds [`ROUND_TRIP_WORK`] (never fewer than
     /// [`ROUND_TRIP_MIN_POINTS`]).
     pub points: usize,
@@ -135,14 +136,22 @@ pub struct RoundTripCheck {
     pub closed_form_max_error: Option<f64>,
     /// Largest Newton error of the same kind over the points where Newton converged.
     pub newton_max_error: f64,
-    /// Points where Newton (from the region's centre) failed or converged to
-    /// another preimage (error above `tol`), with the message (at most [`MAX_LISTED_POINTS`]).
+    /// Points where Newton (from the region's centre) failed, or converged to another
+    /// preimage (error above `tol`) inside the region or outside it, with the message (at
+    /// most [`MAX_LISTED_POINTS`]).
     pub newton_failures: Vec<(Vec<f64>, String)>,
-    /// How many points failed Newton (both kinds).
+    /// How many points failed Newton (every kind).
     pub newton_failure_count: usize,
-    /// Of those, how many converged to another preimage: evidence that $T$ is not injective
-    /// on the region (the rest did not converge from the centre, which refutes nothing).
+    /// Of those, how many converged to another preimage inside the region: evidence that $T$
+    /// is not injective on the region (the rest did not converge from the centre, or reached a
+    /// preimage off the region, which refutes nothing on it).
     pub newton_other_preimage_count: usize,
+    /// Of the failures, how many converged to a preimage outside the region (up to `tol`).
+    pub newton_outside_count: usize,
+    /// Of the failures, how many converged to `x` itself but only to within Newton's accuracy
+    /// there, $10\,\|J(x)^{-1}\|_\infty \cdot$ the residual tolerance, which is above `tol`
+    /// (an ill-conditioned Jacobian): not another preimage.
+    pub newton_inaccurate_count: usize,
     /// Points where the closed form does not reproduce `x` within `tol`.
     pub closed_form_failures: Vec<Vec<f64>>,
     /// The tolerance on the relative error.
@@ -152,6 +161,12 @@ pub struct RoundTripCheck {
     /// did not converge from the centre counts as verified only by the closed form (so without
     /// a closed form such a point makes `holds` false).
     pub holds: bool,
+    /// [`Settled::Everywhere`] when the closed form settles the question on every point of any
+    /// box: every pivot of [`ClosedFormInverse::steps`] is a nonzero number (for the sample's
+    /// parameter values) and $T$ is entire, so $T$ is a bijection of $\mathbb{R}^n$ with that
+    /// inverse. The sample is then the region's [`Region::cross_check`] (no grid), a numeric
+    /// cross-check.
+    pub settled: Settled,
     /// The sample.
     pub method: Method,
     /// Parameter values used.
@@ -294,6 +309,30 @@ impl FeedbackLinearization {
     pub fn check_round_trip(&self, region: &Region, tol: f64) -> Result<RoundTripCheck, LieError> {
         crate::numeric::validate_positive_tol("round-trip tol", tol, "1e-9")?;
         let sample = region.sample_for(&self.states, &self.params)?;
+        // a closed form whose every pivot is a nonzero number, over an entire T, makes T a
+        // bijection of R^n with that inverse: no point of any box can fail, so the grid (which
+        // would look for other preimages) is left out and the random points cross-check it
+        let settled = self.inverse.as_ref().is_some_and(|inv| {
+            let values: HashMap<Symbol, Expr> = sample
+                .params
+                .iter()
+                .map(|(p, v)| (p.clone(), num_expr(*v)))
+                .collect();
+            inv.steps.iter().all(|st| {
+                let a = if values.is_empty() {
+                    st.coefficient.clone()
+                } else {
+                    st.coefficient.subs(&values)
+                };
+                a.as_rational().is_some_and(|r| !r.is_zero())
+            })
+        }) && Expr::all_entire(&self.t);
+        let settled = if settled { Settled::Everywhere } else { Settled::No };
+        let sample = if settled.is_settled() {
+            region.cross_check().sample_for(&self.states, &self.params)?
+        } else {
+            sample
+        };
         let n = self.n();
         let mut t = NumFn::new(&self.t, &self.states, &sample.params)?;
         let mut maps = NewtonMaps::new(&self.t, &self.jacobian, &self.states, &sample.params)?;
@@ -306,11 +345,20 @@ impl FeedbackLinearization {
             let xn = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
             a.iter().zip(x).fold(0.0f64, |m, (p, q)| m.max((p - q).abs())) / (1.0 + xn)
         };
+        // inside the box up to the round trip's own relative tolerance
+        let inside = |p: &[f64]| {
+            p.iter().zip(&region.bounds).all(|(v, &(lo, hi))| {
+                let slack = tol * (1.0 + lo.abs().max(hi.abs()));
+                *v >= lo - slack && *v <= hi + slack
+            })
+        };
         let mut closed_max: Option<f64> = closed.as_ref().map(|_| 0.0);
         let mut closed_failures = vec![];
         let mut newton_max = 0.0f64;
         let mut newton_failures = vec![];
         let mut other_preimage = 0usize;
+        let mut outside = 0usize;
+        let mut inaccurate = 0usize;
         let opts = NewtonOptions::default();
         // every point costs Newton iterations over T and its Jacobian: at most
         // ROUND_TRIP_WORK DAG-node evaluations in all, spread evenly over the sample
@@ -346,7 +394,40 @@ impl FeedbackLinearization {
             match maps.solve_continued(&z, &centre, &opts) {
                 Ok(sol) => {
                     let e = rel(&sol.x, x);
-                    if e > tol {
+                    // the same point reached inaccurately (an ill-conditioned Jacobian: the
+                    // residual test holds while x is off by more than tol): Newton started at x
+                    // itself lands at the same place, which a distinct preimage would not
+                    let same_point = e > tol && {
+                        // Newton's accuracy at x: its residual test admits
+                        // |T(x') - z| <= tol (1 + |z|), hence |x' - x| up to about
+                        // |J(x)^-1| tol (1 + |z|) (with a factor 10 for the linearization)
+                        let j = DMatrix::from_row_slice(n, n, &maps.jac.eval_vec(x));
+                        let reach = j.try_inverse().map(|ji| {
+                            let norm = ji
+                                .row_iter()
+                                .map(|r| r.iter().map(|v| v.abs()).sum::<f64>())
+                                .fold(0.0, f64::max);
+                            10.0 * norm * opts.tol * (1.0 + inf_norm(&z))
+                        });
+                        let d = sol.x.iter().zip(x).fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
+                        reach.is_some_and(|r| d <= r)
+                    };
+                    if same_point {
+                        inaccurate += 1;
+                        newton_failures.push((
+                            x.clone(),
+                            format!(
+                                "converged to x only within {e:.1e}: T's Jacobian is ill-conditioned there"
+                            ),
+                        ));
+                    } else if e > tol && !inside(&sol.x) {
+                        outside += 1;
+                        // T(x') = T(x) with x' off the box says nothing of T on the box
+                        newton_failures.push((
+                            x.clone(),
+                            format!("converged to a preimage outside the region {:?}", sol.x),
+                        ));
+                    } else if e > tol {
                         other_preimage += 1;
                         newton_failures
                             .push((x.clone(), format!("converged to another preimage {:?}", sol.x)));
@@ -357,7 +438,6 @@ impl FeedbackLinearization {
                 Err(err) => newton_failures.push((x.clone(), err.to_string())),
             }
         }
-        let _ = n;
         let newton_failure_count = newton_failures.len();
         newton_failures.truncate(MAX_LISTED_POINTS);
         closed_failures.truncate(MAX_LISTED_POINTS);
@@ -374,9 +454,12 @@ impl FeedbackLinearization {
             newton_failures,
             newton_failure_count,
             newton_other_preimage_count: other_preimage,
+            newton_outside_count: outside,
+            newton_inaccurate_count: inaccurate,
             closed_form_failures: closed_failures,
             tol,
             holds,
+            settled,
             method: sample.method(),
             params: SampledParams::from(&sample),
         })

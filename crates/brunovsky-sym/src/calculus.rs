@@ -91,6 +91,43 @@ impl Expr {
         }
         false
     }
+    /// Whether `self` is an entire function of its symbols: defined and finite at every
+    /// finite value of them. True for numbers, $\pi$, symbols, sums and products of entire
+    /// expressions, powers with a non-negative integer exponent, and $\sin$, $\cos$, $\exp$,
+    /// $|\cdot|$ of an entire argument; false for a negative or fractional power (a pole or a
+    /// branch point), $\tan$ and $\ln$. A `true` answer is exact (no expression that can be
+    /// undefined is called entire); `false` only means "not shown entire".
+    pub fn is_entire(&self) -> bool {
+        Expr::all_entire(std::slice::from_ref(self))
+    }
+
+    /// [`Expr::is_entire`] for every one of `exprs` (shared nodes visited once).
+    pub fn all_entire(exprs: &[Expr]) -> bool {
+        let mut seen = FxHashSet::default();
+        let mut stack: Vec<&Expr> = exprs.iter().collect();
+        while let Some(e) = stack.pop() {
+            if !seen.insert(e.ptr()) {
+                continue;
+            }
+            match e.node() {
+                Node::Float(v) if !v.is_finite() => return false,
+                Node::Rat(_) | Node::Float(_) | Node::Pi | Node::Sym(_) => {}
+                Node::Add(v) | Node::Mul(v) => stack.extend(v.iter()),
+                Node::Pow(b, k) => {
+                    if !k.is_integer() || k.is_negative() {
+                        return false;
+                    }
+                    stack.push(b);
+                }
+                Node::Func(f, a) => match f {
+                    Func::Sin | Func::Cos | Func::Exp | Func::Abs => stack.push(a),
+                    Func::Tan | Func::Ln => return false,
+                },
+            }
+        }
+        true
+    }
+
     /// The number of distinct nodes of the DAG under `self` (shared subexpressions count once).
     pub fn node_count(&self) -> usize {
         Expr::node_count_of(std::slice::from_ref(self))

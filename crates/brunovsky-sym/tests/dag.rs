@@ -3,7 +3,7 @@
 
 use std::collections::HashMap;
 
-use brunovsky_sym::{Expr, Symbol, compile};
+use brunovsky_sym::{Expr, Symbol, compile, parse};
 
 #[test]
 fn traversals_are_linear_in_dag_size() {
@@ -34,4 +34,34 @@ fn traversals_are_linear_in_dag_size() {
     let s = e.subs(&HashMap::from([(xs.clone(), y.clone())]));
     assert_eq!(s.free_symbols().len(), 1);
     assert!(s.depends_on(&Symbol::new("y")));
+}
+
+#[test]
+fn entire_expressions_are_those_defined_at_every_finite_point() {
+    let entire = [
+        "x1 + 2*x2^3",
+        "sin(x1)*cos(x2) + exp(x1*x2)",
+        "abs(x1 - 1)^2",
+        "pi*x1/4 + 0.5",
+        "sin(cos(exp(x1)))",
+    ];
+    let not_entire = [
+        "1/x1",
+        "x1^(1/2)",
+        "tan(x1)",
+        "ln(1 + x1^2)",
+        "sin(x1)/cos(x2)",
+        "x1 + exp(1/x2)",
+    ];
+    for s in entire {
+        assert!(parse(s).unwrap().is_entire(), "{s} should be entire");
+    }
+    for s in not_entire {
+        assert!(!parse(s).unwrap().is_entire(), "{s} has a pole or a branch point");
+    }
+    let all: Vec<_> = entire.iter().map(|s| parse(s).unwrap()).collect();
+    assert!(Expr::all_entire(&all));
+    let mut with_pole = all.clone();
+    with_pole.push(parse("x2/(1 + x1)").unwrap());
+    assert!(!Expr::all_entire(&with_pole));
 }
