@@ -265,7 +265,8 @@ impl Distribution {
     pub fn region_rank(&self, region: &Region, tol: RankTolerance) -> Result<RegionRank, LieError> {
         tol.validate()?;
         let symbolic = self.symbolic_rank();
-        let sample = region.sample_for(&self.states, &self.params)?;
+        // the cross-check sample first: its parameter values (same seed) decide `settled`
+        let sample = region.cross_check().sample_for(&self.states, &self.params)?;
         let settled = rank_settled(
             symbolic.witness.as_ref(),
             &sample,
@@ -274,9 +275,9 @@ impl Distribution {
             &self.fields,
         );
         let sample = if settled.is_settled() {
-            region.cross_check().sample_for(&self.states, &self.params)?
-        } else {
             sample
+        } else {
+            region.sample_for(&self.states, &self.params)?
         };
         let n = self.states.len();
         let k = self.fields.len();
@@ -468,7 +469,8 @@ impl Distribution {
         // ---- sampled path (on the cross-check sample only when the exact path settled every
         // point of the box: involutive generically, with a rank witness of Delta that is a
         // nonzero number and entire fields and brackets, no point can fail)
-        let sample = region.sample_for(&self.states, &self.params)?;
+        // the cross-check sample first: its parameter values (same seed) decide `settled`
+        let sample = region.cross_check().sample_for(&self.states, &self.params)?;
         let involutive_generically = exact_decided
             && brackets
                 .iter()
@@ -485,9 +487,9 @@ impl Distribution {
             Settled::No
         };
         let sample = if settled.is_settled() {
-            region.cross_check().sample_for(&self.states, &self.params)?
-        } else {
             sample
+        } else {
+            region.sample_for(&self.states, &self.params)?
         };
         let mut all: Vec<Expr> = self.fields.concat();
         for b in &brackets {

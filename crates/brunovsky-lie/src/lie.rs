@@ -284,6 +284,34 @@ pub fn determinant(rows: &[Vec<Expr>]) -> Expr {
     if n == 0 {
         return Expr::one();
     }
+    // the derivation asks for the same determinant several times (det M, then the rank of M,
+    // the minors of Delta for the rank and for the singular-set scan): a pure function of the
+    // (interned) entries, so it is computed once per thread
+    let key: Vec<Expr> = rows.concat();
+    if let Some(d) = DETERMINANTS.with(|m| m.borrow().get(&key).cloned()) {
+        return d;
+    }
+    let d = determinant_uncached(rows);
+    DETERMINANTS.with(|m| {
+        let mut m = m.borrow_mut();
+        if m.len() >= DETERMINANT_MEMO_ENTRIES {
+            m.clear();
+        }
+        m.insert(key, d.clone());
+    });
+    d
+}
+
+/// Determinants kept by [`determinant`]'s per-thread memo before it is cleared.
+const DETERMINANT_MEMO_ENTRIES: usize = 256;
+
+thread_local! {
+    static DETERMINANTS: std::cell::RefCell<std::collections::HashMap<Vec<Expr>, Expr>> =
+        std::cell::RefCell::new(std::collections::HashMap::new());
+}
+
+fn determinant_uncached(rows: &[Vec<Expr>]) -> Expr {
+    let n = rows.len();
     let small = n <= SIMPLIFIED_MINORS_UP_TO;
     // minors[mask] = det of the submatrix of rows n-|mask|..n and columns in mask
     let mut minors: std::collections::HashMap<u32, Expr> = std::collections::HashMap::new();

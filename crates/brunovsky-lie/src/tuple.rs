@@ -308,7 +308,8 @@ impl FeedbackLinearization {
     /// never flag a failure); region and evaluation errors.
     pub fn check_round_trip(&self, region: &Region, tol: f64) -> Result<RoundTripCheck, LieError> {
         crate::numeric::validate_positive_tol("round-trip tol", tol, "1e-9")?;
-        let sample = region.sample_for(&self.states, &self.params)?;
+        // the cross-check sample first: its parameter values (same seed) decide `settled`
+        let sample = region.cross_check().sample_for(&self.states, &self.params)?;
         // a closed form whose every pivot is a nonzero number, over an entire T, makes T a
         // bijection of R^n with that inverse: no point of any box can fail, so the grid (which
         // would look for other preimages) is left out and the random points cross-check it
@@ -329,9 +330,9 @@ impl FeedbackLinearization {
         }) && Expr::all_entire(&self.t);
         let settled = if settled { Settled::Everywhere } else { Settled::No };
         let sample = if settled.is_settled() {
-            region.cross_check().sample_for(&self.states, &self.params)?
-        } else {
             sample
+        } else {
+            region.sample_for(&self.states, &self.params)?
         };
         let n = self.n();
         let mut t = NumFn::new(&self.t, &self.states, &sample.params)?;
