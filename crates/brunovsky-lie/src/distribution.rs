@@ -718,11 +718,7 @@ pub(crate) fn rank_settled(
     if !fields.iter().all(|f| Expr::all_entire(f)) {
         return Settled::No;
     }
-    let values: std::collections::HashMap<Symbol, Expr> = sample
-        .params
-        .iter()
-        .map(|(p, v)| (p.clone(), crate::system::num_expr(*v)))
-        .collect();
+    let values = sample.exact_values();
     let w = if values.is_empty() {
         w.clone()
     } else {

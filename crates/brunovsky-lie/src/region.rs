@@ -287,6 +287,15 @@ pub(crate) struct Sample {
 }
 
 impl Sample {
+    /// The sample's parameter values as exact numbers (short decimals as rationals, see
+    /// `num_expr`), for substituting into a formula whose value must be decided exactly.
+    pub(crate) fn exact_values(&self) -> std::collections::HashMap<Symbol, brunovsky_sym::Expr> {
+        self.params
+            .iter()
+            .map(|(p, v)| (p.clone(), crate::system::num_expr(*v)))
+            .collect()
+    }
+
     pub(crate) fn method(&self) -> crate::Method {
         crate::Method::Sampled {
             points: self.points.len(),

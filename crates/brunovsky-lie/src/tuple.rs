@@ -314,11 +314,7 @@ impl FeedbackLinearization {
         // bijection of R^n with that inverse: no point of any box can fail, so the grid (which
         // would look for other preimages) is left out and the random points cross-check it
         let settled = self.inverse.as_ref().is_some_and(|inv| {
-            let values: HashMap<Symbol, Expr> = sample
-                .params
-                .iter()
-                .map(|(p, v)| (p.clone(), num_expr(*v)))
-                .collect();
+            let values = sample.exact_values();
             inv.steps.iter().all(|st| {
                 let a = if values.is_empty() {
                     st.coefficient.clone()
