@@ -72,7 +72,7 @@ pub use controllability::{ControllabilityReport, controllability};
 pub use derivation::{Derivation, DerivationSizes, EXPANDED_ALPHA_BUDGET, SHOW_CHARS, verdict_words};
 pub use distribution::{
     Bracket, Distribution, InvolutivityFailure, InvolutivityReport, MAX_LISTED_POINTS, RegionRank,
-    SETTLE_MAX_BOXES, Settled, SymbolicRank, symbolic_rank,
+    SETTLE_MARGIN, SETTLE_MAX_BOXES, Settled, SymbolicRank, symbolic_rank,
 };
 pub use dynamic_extension::{
     DynamicExtension, ExtensionStep, MAX_EXTENSION_STEPS, MimoZeroDynamics, dynamic_extension,
