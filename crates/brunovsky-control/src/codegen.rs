@@ -54,11 +54,13 @@
 //! assert!(rust.contains("pub const K: [f64; 4] = [-2.4"));
 //! ```
 
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
 use std::fmt::Write as _;
 
 use brunovsky_lie::{ControlAffine, FeedbackLinearization};
-use brunovsky_sym::{Compiled, Expr, FnSpec, Lang, MATH_TRAIT_RUST, Symbol, compile, float_literal};
+use brunovsky_sym::{
+    Compiled, Expr, FnSpec, Func, Lang, MATH_TRAIT_RUST, Node, Rational, Symbol, compile, float_literal,
+};
 
 use crate::error::ControlError;
 use crate::poles::{Complex64, chain_gains};
@@ -262,12 +264,33 @@ fn generate_impl(
         u = crate::feedback::law_expr(&t, &lin.alpha.subs(&values), &lin.beta.subs(&values), &k, None)?;
     }
 
-    // which parameters the code reads (C warns about unused static constants)
+    // named constants: the parameter-only parts hoisted into derived constants (the per-call
+    // code then has the folded form's shape; the formulas read the named parameters)
+    let mut derived: Vec<(Symbol, Expr)> = Vec::new();
+    if !fold {
+        let mut konst: HashSet<Symbol> = pnames.iter().cloned().collect();
+        konst.extend(ksyms.iter().cloned());
+        let mut hoist = Hoist::new(&konst);
+        let mut rw =
+            |es: &[Expr]| -> Result<Vec<Expr>, OverBudget> { es.iter().map(|e| hoist.rewrite(e)).collect() };
+        if let (Ok(ru), Ok(rt), Ok(rf), Ok(rg)) = (rw(std::slice::from_ref(&u)), rw(&t), rw(&f), rw(&g0)) {
+            u = ru.into_iter().next().expect("one expression");
+            (t, f, g0) = (rt, rf, rg);
+            derived = hoist.derived;
+        }
+    }
+
+    // which parameters and derived constants the code reads (C warns about unused static
+    // constants; the derived ones are numbered in order of first use)
     let mut all: Vec<Expr> = vec![u.clone()];
     all.extend(t.iter().cloned());
     all.extend(f.iter().cloned());
     all.extend(g0.iter().cloned());
-    let used: HashSet<Symbol> = Expr::free_symbols_of(&all).into_iter().collect();
+    let mut used: HashSet<Symbol> = Expr::free_symbols_of(&all).into_iter().collect();
+    let derived: Vec<(Symbol, Expr)> = derived.into_iter().filter(|(d, _)| used.contains(d)).collect();
+    for (_, formula) in &derived {
+        used.extend(formula.free_symbols());
+    }
 
     // the names of the parameter constants: P_<name> made an identifier, unique
     let mut taken = HashSet::new();
@@ -289,16 +312,45 @@ fn generate_impl(
         Lang::Rust => s.to_string(),
     };
 
+    // the inputs of every program: states, parameters, gains, derived constants, and how the
+    // code reads each
     let mut inputs: Vec<Symbol> = sys.states().to_vec();
     inputs.extend(pnames.iter().cloned());
+    inputs.extend(ksyms.iter().cloned());
     let mut reads: Vec<String> = (0..n).map(|i| format!("x[{i}]")).collect();
     reads.extend(pconst.iter().map(|c| cname(c)));
-    let mut inputs_u = inputs.clone();
-    inputs_u.extend(ksyms.iter().cloned());
-    let mut reads_u = reads.clone();
-    reads_u.extend((0..n).map(|i| format!("{}[{i}]", cname("K"))));
+    reads.extend((0..n).map(|i| format!("{}[{i}]", cname("K"))));
+    let konst_read: HashMap<Symbol, String> = inputs[n..]
+        .iter()
+        .cloned()
+        .zip(reads[n..].iter().cloned())
+        .collect();
+    let konst_read = |s: &Symbol| konst_read[s].clone();
+    // per derived constant: its name, its code (over the parameter constants) and whether it is
+    // a Rust `const` (arithmetic only) rather than a `let` in each function that reads it
+    let dcode: Vec<(String, String, bool)> = derived
+        .iter()
+        .enumerate()
+        .map(|(i, (_, e))| {
+            let (code, pure) = formula_code(e, opts.lang, &konst_read);
+            let name = match opts.lang {
+                Lang::Rust if pure => format!("D{i}"),
+                _ => format!("d{i}"),
+            };
+            (name, code, pure && opts.lang == Lang::Rust)
+        })
+        .collect();
+    inputs.extend(derived.iter().map(|(d, _)| d.clone()));
+    reads.extend(dcode.iter().map(|(name, _, _)| name.clone()));
+    let dtext = |e: &Expr| {
+        let mut s = e.to_text();
+        for i in (0..n).rev() {
+            s = s.replace(&format!("k#{i}"), &format!("k[{i}]"));
+        }
+        s
+    };
 
-    let prog_u = compile(std::slice::from_ref(&u), &inputs_u)?;
+    let prog_u = compile(std::slice::from_ref(&u), &inputs)?;
     let prog_t = compile(&t, &inputs)?;
     let prog_f = compile(&f, &inputs)?;
     let prog_g = compile(&g0, &inputs)?;
@@ -462,19 +514,64 @@ fn generate_impl(
                     ks.join(", ")
                 );
             }
+            if dcode.iter().any(|(_, _, c)| *c) {
+                s.push_str(
+                    "// Derived constants: parameter expressions of the code, computed from the constants above\n// at compile time (change the parameters, not these).\n",
+                );
+                for ((_, e), (name, code, is_const)) in derived.iter().zip(&dcode) {
+                    if *is_const {
+                        let _ = writeln!(s, "/// `{}`\npub const {name}: f64 = {code};", dtext(e));
+                    }
+                }
+                s.push('\n');
+            }
             s.push_str(MATH_TRAIT_RUST);
             s.push('\n');
         }
     }
+    // the derived constants a function reads that are not file-level constants: computed at its
+    // top from the named parameters (C: all of them, `const double` locals the compiler folds)
+    let locals = |es: &[Expr]| -> String {
+        let reads: HashSet<Symbol> = Expr::free_symbols_of(es).into_iter().collect();
+        let mut out = String::new();
+        for ((d, e), (name, code, is_const)) in derived.iter().zip(&dcode) {
+            if *is_const || !reads.contains(d) {
+                continue;
+            }
+            let text = dtext(e);
+            let text = if text.len() > 100 { String::new() } else { text };
+            let _ = match opts.lang {
+                Lang::C => writeln!(
+                    out,
+                    "    const double {name} = {code}; /* {} */",
+                    text.replace("*/", "* /")
+                ),
+                Lang::Rust => writeln!(out, "    let {name} = {code}; // {text}"),
+            };
+        }
+        if !out.is_empty() {
+            out.insert_str(
+                0,
+                match opts.lang {
+                    Lang::C => {
+                        "    /* derived constants: parameter expressions (folded by the compiler) */\n"
+                    }
+                    Lang::Rust => "    // derived constants: parameter expressions\n",
+                },
+            );
+        }
+        out
+    };
     let (fu, ft, ff, fg) = match opts.lang {
         Lang::C => (cname("u"), cname("T"), cname("f"), cname("g")),
         Lang::Rust => ("u".into(), "t".into(), "f".into(), "g".into()),
     };
-    let funcs: [(&Compiled, &str, &[String], &str, String); 4] = [
+    let u_of = std::slice::from_ref(&u);
+    let funcs: [(&Compiled, &str, &[Expr], &str, String); 4] = [
         (
             &prog_u,
             &fu,
-            &reads_u,
+            u_of,
             "u",
             "u(x) = alpha(x) + beta(x) k^T T(x): the regulating control (inf or NaN on the singular set)."
                 .into(),
@@ -482,37 +579,407 @@ fn generate_impl(
         (
             &prog_t,
             &ft,
-            &reads,
+            &t,
             "z",
             "z = T(x) = (h, L_f h, ...): the linearizing coordinates.".into(),
         ),
         (
             &prog_f,
             &ff,
-            &reads,
+            &f,
             "f",
             "f(x): the drift of x' = f(x) + g(x) u.".into(),
         ),
         (
             &prog_g,
             &fg,
-            &reads,
+            &g0,
             "g",
             "g(x): the input field of x' = f(x) + g(x) u.".into(),
         ),
     ];
-    for (prog, name, reads, out, doc) in funcs {
-        s.push_str(&prog.to_source(
+    for (prog, name, exprs, out, doc) in funcs {
+        let mut src = prog.to_source(
             opts.lang,
             &FnSpec {
                 name,
                 n_x: n,
-                inputs: reads,
+                inputs: &reads,
                 out,
                 doc: &[doc],
             },
-        ));
+        );
+        // the locals go first in the body (C: after `(void)x;`)
+        let head = match opts.lang {
+            Lang::C => src.find("    (void)x;\n").map(|i| i + "    (void)x;\n".len()),
+            Lang::Rust => src
+                .find(&format!("pub fn {name}<"))
+                .and_then(|i| src[i..].find("{\n").map(|j| i + j + 2)),
+        };
+        let head = head.expect("to_source prints the function header");
+        src.insert_str(head, &locals(exprs));
+        s.push_str(&src);
         s.push('\n');
     }
     Ok(s)
+}
+
+// ------------------------------------------------------------------------------------------------
+// Derived constants: the parameter-only parts of the code hoisted out of the per-call functions
+// ------------------------------------------------------------------------------------------------
+
+/// The most terms [`Hoist`] keeps over all the linear forms it builds; past it [`generate`]
+/// prints the expressions as they are (correct, slower: no derived constants).
+const HOIST_TERM_BUDGET: usize = 200_000;
+
+/// A linear form $\sum_j c_j(p)\, b_j(x)$: x-dependent bodies $b_j$ (never a sum; `1` for the
+/// constant term) with parameter-only coefficients $c_j$ (in first-seen order).
+type Terms = Vec<(Expr, Expr)>;
+
+/// Rewrites expressions over the states and the parameter/gain symbols `konst` so that every
+/// maximal parameter-only subexpression (a coefficient of a sum, the parameter factors of a
+/// product, a reciprocal or power of parameters) is one symbol of a derived constant, and the
+/// code that remains per call is the shape the folded form has: a parameter coefficient times a
+/// single sum is distributed over its terms, like terms are collected, so
+/// `K/N*(q2 - q1/N)` becomes `d0*q2 + d1*q1` with `d0 = K/N`, `d1 = -K/N^2` — exactly what
+/// folding the numbers in gives (`5*q2 - 2.5*q1`), one product per term, no division.
+struct Hoist<'a> {
+    konst: &'a HashSet<Symbol>,
+    is_param: HashMap<Expr, bool>,
+    split: HashMap<Expr, std::rc::Rc<Terms>>,
+    norm: HashMap<Expr, Expr>,
+    /// The derived constants: symbol `d#j` and its formula over `konst`.
+    derived: Vec<(Symbol, Expr)>,
+    index: HashMap<Expr, usize>,
+    terms: usize,
+}
+
+/// The budget of [`HOIST_TERM_BUDGET`] was exceeded.
+struct OverBudget;
+
+impl<'a> Hoist<'a> {
+    fn new(konst: &'a HashSet<Symbol>) -> Self {
+        Self {
+            konst,
+            is_param: HashMap::new(),
+            split: HashMap::new(),
+            norm: HashMap::new(),
+            derived: Vec::new(),
+            index: HashMap::new(),
+            terms: 0,
+        }
+    }
+
+    /// `true` when `e` depends on no state (numbers, parameters, gains only).
+    fn param_only(&mut self, e: &Expr) -> bool {
+        if let Some(&b) = self.is_param.get(e) {
+            return b;
+        }
+        let b = match e.node() {
+            Node::Sym(s) => self.konst.contains(s),
+            Node::Rat(_) | Node::Float(_) | Node::Pi => true,
+            _ => e.children().to_vec().iter().all(|c| self.param_only(c)),
+        };
+        self.is_param.insert(e.clone(), b);
+        b
+    }
+
+    /// The coefficient `c` as it is read in the code: a number or a single symbol as it is,
+    /// anything else as the symbol of a derived constant (one per distinct formula).
+    fn constant(&mut self, c: &Expr) -> Expr {
+        match c.node() {
+            Node::Rat(_) | Node::Float(_) | Node::Pi | Node::Sym(_) => c.clone(),
+            _ => {
+                let j = match self.index.get(c) {
+                    Some(&j) => j,
+                    None => {
+                        let j = self.derived.len();
+                        self.derived.push((Symbol::new(&format!("d#{j}")), c.clone()));
+                        self.index.insert(c.clone(), j);
+                        j
+                    }
+                };
+                Expr::symbol(&self.derived[j].0)
+            }
+        }
+    }
+
+    /// `e` with its parameter-only parts replaced by derived constants.
+    fn rewrite(&mut self, e: &Expr) -> Result<Expr, OverBudget> {
+        if let Some(r) = self.norm.get(e) {
+            return Ok(r.clone());
+        }
+        let r = if self.param_only(e) {
+            self.constant(e)
+        } else {
+            let ts = self.linear(e)?;
+            let mut parts = Vec::with_capacity(ts.len());
+            for (b, c) in ts.iter() {
+                parts.push(self.constant(c) * b);
+            }
+            Expr::sum(parts)
+        };
+        self.norm.insert(e.clone(), r.clone());
+        Ok(r)
+    }
+
+    /// `e` as a linear form over parameter-only coefficients ([`Terms`]).
+    fn linear(&mut self, e: &Expr) -> Result<std::rc::Rc<Terms>, OverBudget> {
+        if let Some(t) = self.split.get(e) {
+            return Ok(t.clone());
+        }
+        let one = Expr::one();
+        let ts: Terms = if self.param_only(e) {
+            vec![(one, e.clone())]
+        } else {
+            match e.node() {
+                Node::Add(v) => {
+                    let mut acc = Collect::default();
+                    for t in v.iter() {
+                        for (b, c) in self.linear(t)?.iter() {
+                            acc.add(b, c);
+                        }
+                    }
+                    acc.finish()
+                }
+                Node::Mul(v) => {
+                    let (params, xdep): (Vec<Expr>, Vec<Expr>) =
+                        v.iter().cloned().partition(|f| self.param_only(f));
+                    let mut pc = Expr::product(params);
+                    if let [only] = xdep.as_slice() {
+                        // a parameter coefficient distributes over a single factor's terms
+                        let inner = self.linear(only)?;
+                        let mut acc = Collect::default();
+                        for (b, c) in inner.iter() {
+                            acc.add(b, &(c * &pc));
+                        }
+                        acc.finish()
+                    } else {
+                        // several state factors: each as one body (a sum keeps its own constants),
+                        // the coefficient of a one-term factor joins the product's
+                        let mut fs = Vec::with_capacity(xdep.len());
+                        for f in &xdep {
+                            let inner = self.linear(f)?;
+                            if let [(b, c)] = inner.as_slice() {
+                                pc = pc * c;
+                                fs.push(b.clone());
+                            } else {
+                                fs.push(self.rewrite(f)?);
+                            }
+                        }
+                        vec![(Expr::product(fs), pc)]
+                    }
+                }
+                Node::Pow(b, k) => {
+                    let inner = self.linear(b)?;
+                    match inner.as_slice() {
+                        // (c b)^k = c^k b^k for an integer k
+                        [(body, c)] if k.is_integer() => {
+                            vec![(Expr::pow_rat(body, *k), Expr::pow_rat(c, *k))]
+                        }
+                        _ => vec![(Expr::pow_rat(&self.rewrite(b)?, *k), one)],
+                    }
+                }
+                Node::Func(f, a) => vec![(Expr::func(*f, &self.rewrite(a)?), one)],
+                // a state
+                _ => vec![(e.clone(), one)],
+            }
+        };
+        // a body may come out of canonical rebuilding with a numeric coefficient: move it over
+        let ts: Terms = ts
+            .into_iter()
+            .map(|(b, c)| match b.node() {
+                Node::Mul(v) if v[0].as_rational().is_some() || matches!(v[0].node(), Node::Float(_)) => {
+                    (Expr::product(v[1..].iter().cloned()), c * &v[0])
+                }
+                _ => (b, c),
+            })
+            .collect();
+        self.terms += ts.len();
+        if self.terms > HOIST_TERM_BUDGET {
+            return Err(OverBudget);
+        }
+        let ts = std::rc::Rc::new(ts);
+        self.split.insert(e.clone(), ts.clone());
+        Ok(ts)
+    }
+}
+
+/// Like terms of a linear form collected in first-seen order.
+#[derive(Default)]
+struct Collect {
+    terms: Terms,
+    at: HashMap<Expr, usize>,
+}
+
+impl Collect {
+    fn add(&mut self, body: &Expr, c: &Expr) {
+        match self.at.get(body) {
+            Some(&i) => self.terms[i].1 = &self.terms[i].1 + c,
+            None => {
+                self.at.insert(body.clone(), self.terms.len());
+                self.terms.push((body.clone(), c.clone()));
+            }
+        }
+    }
+    fn finish(self) -> Terms {
+        self.terms
+            .into_iter()
+            .filter(|(_, c)| !c.is_exact_zero())
+            .collect()
+    }
+}
+
+/// `e` (over numbers and the symbols `read` names) as an expression of `lang`, and whether it is
+/// a Rust constant expression (only `+ - * /` and literals: `const` items allow no more). Powers
+/// are written as products (`p * p`), a negative one as a division.
+fn formula_code(e: &Expr, lang: Lang, read: &dyn Fn(&Symbol) -> String) -> (String, bool) {
+    let mut pure = true;
+    let s = formula(e, lang, read, &mut pure);
+    (bare(s), pure)
+}
+
+/// `s` without parentheses that enclose all of it (Rust warns about them in `let x = (a);` and
+/// around call arguments).
+fn bare(s: String) -> String {
+    if !s.starts_with('(') {
+        return s;
+    }
+    let mut depth = 0usize;
+    for (i, ch) in s.char_indices() {
+        match ch {
+            '(' => depth += 1,
+            ')' => {
+                depth -= 1;
+                if depth == 0 {
+                    return if i + 1 == s.len() {
+                        bare(s[1..i].to_string())
+                    } else {
+                        s
+                    };
+                }
+            }
+            _ => {}
+        }
+    }
+    s
+}
+
+fn formula(e: &Expr, lang: Lang, read: &dyn Fn(&Symbol) -> String, pure: &mut bool) -> String {
+    let lit = |v: f64| float_literal(lang, v);
+    match e.node() {
+        Node::Rat(q) => lit(q.to_f64()),
+        Node::Float(v) => lit(*v),
+        Node::Pi => lit(std::f64::consts::PI),
+        Node::Sym(s) => read(s),
+        Node::Add(v) => {
+            let mut s = String::new();
+            for (i, t) in v.iter().enumerate() {
+                let tt = formula(t, lang, read, pure);
+                match (i, tt.strip_prefix('-')) {
+                    (0, _) => s.push_str(&tt),
+                    (_, Some(rest)) => {
+                        s.push_str(" - ");
+                        s.push_str(rest);
+                    }
+                    (_, None) => {
+                        s.push_str(" + ");
+                        s.push_str(&tt);
+                    }
+                }
+            }
+            s
+        }
+        Node::Mul(v) => {
+            let (mut num, mut den) = (Vec::new(), Vec::new());
+            let mut neg = false;
+            for f in v.iter() {
+                if let Some(q) = f.as_rational()
+                    && q.is_negative()
+                    && q.abs().is_one()
+                {
+                    neg = true;
+                    continue;
+                }
+                match f.node() {
+                    Node::Pow(b, k) if k.is_negative() => den.push(power(b, k.abs(), lang, read, pure)),
+                    Node::Pow(b, k) => num.push(power(b, *k, lang, read, pure)),
+                    _ => num.push(factor(f, lang, read, pure)),
+                }
+            }
+            // one denominator that is a product of several factors goes in parentheses
+            if let [d] = den.as_mut_slice()
+                && d.contains(" * ")
+            {
+                *d = format!("({d})");
+            }
+            let mut s = if num.is_empty() { lit(1.0) } else { num.join(" * ") };
+            match den.len() {
+                0 => {}
+                1 => {
+                    s.push_str(" / ");
+                    s.push_str(&den[0]);
+                }
+                _ => {
+                    let _ = write!(s, " / ({})", den.join(" * "));
+                }
+            }
+            if neg { format!("-{s}") } else { s }
+        }
+        Node::Pow(b, k) => {
+            if k.is_negative() {
+                let d = power(b, k.abs(), lang, read, pure);
+                let d = if d.contains(" * ") { format!("({d})") } else { d };
+                format!("{} / {d}", lit(1.0))
+            } else {
+                power(b, *k, lang, read, pure)
+            }
+        }
+        Node::Func(f, a) => {
+            *pure = false;
+            let a = bare(formula(a, lang, read, pure));
+            match (lang, f) {
+                (Lang::C, Func::Abs) => format!("fabs({a})"),
+                (Lang::C, Func::Ln) => format!("log({a})"),
+                (Lang::C, f) => format!("{}({a})", f.name()),
+                (Lang::Rust, Func::Abs) => format!("f64::from_bits(({a}).to_bits() & 0x7fff_ffff_ffff_ffff)"),
+                (Lang::Rust, f) => format!("M::{}({a})", f.name()),
+            }
+        }
+    }
+}
+
+/// A factor of a product or the base of a power: a sum or product in parentheses, anything
+/// else as it is.
+fn factor(e: &Expr, lang: Lang, read: &dyn Fn(&Symbol) -> String, pure: &mut bool) -> String {
+    let s = formula(e, lang, read, pure);
+    match e.node() {
+        Node::Add(_) | Node::Mul(_) | Node::Pow(..) => format!("({s})"),
+        _ => s,
+    }
+}
+
+/// `b^k` for `k > 0`: a product for an integer `k` (`b * b`, unparenthesized), square roots for
+/// halves, `pow` otherwise.
+fn power(b: &Expr, k: Rational, lang: Lang, read: &dyn Fn(&Symbol) -> String, pure: &mut bool) -> String {
+    let (unit, n) = if k.is_integer() && k.numer() <= 16 {
+        (factor(b, lang, read, pure), k.numer())
+    } else if k.denom() == 2 && k.numer() <= 16 {
+        *pure = false;
+        let base = bare(formula(b, lang, read, pure));
+        let r = match lang {
+            Lang::C => format!("sqrt({base})"),
+            Lang::Rust => format!("M::sqrt({base})"),
+        };
+        (r, k.numer())
+    } else {
+        *pure = false;
+        let base = bare(formula(b, lang, read, pure));
+        let e = float_literal(lang, k.to_f64());
+        return match lang {
+            Lang::C => format!("pow({base}, {e})"),
+            Lang::Rust => format!("M::powf({base}, {e})"),
+        };
+    };
+    vec![unit; n as usize].join(" * ")
 }
