@@ -41,8 +41,9 @@ pub struct CodegenArgs {
     /// Write the source to FILE (default: stdout).
     #[arg(long, allow_hyphen_values = true)]
     out: Option<String>,
-    /// Fold the parameter values and the gain into the code (the fastest code, the library's own
-    /// instructions for u; listed in the header comment) instead of named constants the code reads.
+    /// Fold the parameter values and the gain into the code (the library's own instructions for u,
+    /// bit for bit; listed in the header comment) instead of named constants the code reads (and
+    /// derived constants computed from them, so that code does the same operations per call).
     #[arg(long)]
     fold: bool,
 }

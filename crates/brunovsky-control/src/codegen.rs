@@ -10,6 +10,23 @@
 //! not fold them), and a comment block summarises the derivation (states, output, relative
 //! degree, poles, gains, the singular set $L_g L_f^{n-1} h = 0$ where $u$ is undefined).
 //!
+//! **Derived constants.** A compiler may not reassociate floating-point arithmetic, so code that
+//! reads `K` and `N` computes `K*(q2 - q1/N)` per call as written (a division, a product
+//! `m*g*d` recomputed) where the folded form computes `5*q2 - 2.5*q1`. [`generate`] therefore
+//! rewrites each function first: a parameter coefficient of a sum is distributed over its terms,
+//! like terms are collected, and every maximal parameter-only subexpression (a coefficient, the
+//! parameter factors of a product, a reciprocal or power of parameters) becomes one derived
+//! constant $d_j$ whose formula reads the named parameters and gains (`d3 = K/N`). The code per
+//! call then has the shape of the folded form (one product per term, no division by a
+//! parameter), and every number in it still comes from a named parameter. In C the derived
+//! constants are `const double` locals at the top of each function that reads them
+//! (`const double d3 = fj_P_K / fj_P_N; /* K/N */`: C99 allows no other static constant computed
+//! from another; at `-O1` and above the compiler evaluates them once, at compile time, from the
+//! `static const` parameters); in Rust `pub const D3: f64 = P_K / P_N;` items after the
+//! parameters (a formula that needs `sqrt`, `sin`, … is a `let` in the function instead, as
+//! `const` items allow arithmetic only). Past a budget of 200 000 terms in the rewriting the
+//! expressions are printed as they are (no derived constants).
+//!
 //! - **C** ([`Lang::C`]): C99 with `math.h` only;
 //!   `void PREFIX_u(const double *x, double *u)` (1 entry),
 //!   `void PREFIX_T(const double *x, double *z)` ($n$),
@@ -148,7 +165,9 @@ fn pole_text(p: &Complex64) -> String {
 
 /// The source of the controller $u(x) = \alpha(x) + \beta(x)\,k^\top T(x)$ of output `h` of the
 /// single-input `sys`, of $T$, $f$ and $g$, in `opts.lang` (module docs for the two layouts).
-/// Every parameter of `sys` must have a value (they become named constants).
+/// Every parameter of `sys` must have a value (they become named constants); the parameter-only
+/// parts of the code are derived constants computed from them (module docs), so the per-call
+/// code does the operations of [`generate_folded`]'s, up to the order of the factors.
 ///
 /// # Errors
 /// [`ControlError::Shape`] for a multi-input system, a gain or pole list without one entry per
@@ -435,6 +454,13 @@ fn generate_impl(
         size(&prog_f),
         size(&prog_g)
     ));
+    if !derived.is_empty() {
+        summary.push(format!(
+            "{} derived constants d0..d{} (D0.. in Rust): parameter expressions, computed from the named constants (at compile time), not per call.",
+            derived.len(),
+            derived.len() - 1
+        ));
+    }
 
     let mut s = String::new();
     let unused: Vec<&str> = pnames
@@ -628,8 +654,9 @@ fn generate_impl(
 // Derived constants: the parameter-only parts of the code hoisted out of the per-call functions
 // ------------------------------------------------------------------------------------------------
 
-/// The most terms [`Hoist`] keeps over all the linear forms it builds; past it [`generate`]
-/// prints the expressions as they are (correct, slower: no derived constants).
+/// The most terms the rewriting into derived constants (module docs) builds over all the linear
+/// forms of one file; past it [`generate`] prints the expressions as they are (correct, slower:
+/// no derived constants).
 const HOIST_TERM_BUDGET: usize = 200_000;
 
 /// A linear form $\sum_j c_j(p)\, b_j(x)$: x-dependent bodies $b_j$ (never a sum; `1` for the
@@ -959,27 +986,26 @@ fn factor(e: &Expr, lang: Lang, read: &dyn Fn(&Symbol) -> String, pure: &mut boo
     }
 }
 
-/// `b^k` for `k > 0`: a product for an integer `k` (`b * b`, unparenthesized), square roots for
-/// halves, `pow` otherwise.
+/// `b^k` for `k > 0`: a product for an integer `k` (`b * b`, unparenthesized), a product and a
+/// square root for halves (`b * sqrt(b)` for 3/2), `pow` otherwise.
 fn power(b: &Expr, k: Rational, lang: Lang, read: &dyn Fn(&Symbol) -> String, pure: &mut bool) -> String {
-    let (unit, n) = if k.is_integer() && k.numer() <= 16 {
-        (factor(b, lang, read, pure), k.numer())
-    } else if k.denom() == 2 && k.numer() <= 16 {
-        *pure = false;
-        let base = bare(formula(b, lang, read, pure));
-        let r = match lang {
+    if k.is_integer() && k.numer() <= 16 {
+        return vec![factor(b, lang, read, pure); k.numer() as usize].join(" * ");
+    }
+    *pure = false;
+    let base = bare(formula(b, lang, read, pure));
+    if k.denom() == 2 && k.numer() <= 33 {
+        // b^(n/2) = b^((n-1)/2) sqrt(b)
+        let mut fs = vec![factor(b, lang, read, pure); (k.numer() / 2) as usize];
+        fs.push(match lang {
             Lang::C => format!("sqrt({base})"),
             Lang::Rust => format!("M::sqrt({base})"),
-        };
-        (r, k.numer())
-    } else {
-        *pure = false;
-        let base = bare(formula(b, lang, read, pure));
-        let e = float_literal(lang, k.to_f64());
-        return match lang {
-            Lang::C => format!("pow({base}, {e})"),
-            Lang::Rust => format!("M::powf({base}, {e})"),
-        };
-    };
-    vec![unit; n as usize].join(" * ")
+        });
+        return fs.join(" * ");
+    }
+    let e = float_literal(lang, k.to_f64());
+    match lang {
+        Lang::C => format!("pow({base}, {e})"),
+        Lang::Rust => format!("M::powf({base}, {e})"),
+    }
 }

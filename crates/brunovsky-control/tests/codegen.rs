@@ -201,15 +201,8 @@ fn library<const N: usize>(
     v
 }
 
-/// Generates, compiles and compares at `points` seeded states of `bounds`.
-fn check<const N: usize>(
-    sys: &ControlAffine,
-    h: &Expr,
-    poles: &[Complex64],
-    bounds: &[(f64, f64)],
-    tag: &str,
-) {
-    let prefix = format!("t_{tag}");
+/// The generated Rust and C (prefix `prefix`) of `sys`, output `h`, poles `poles`.
+fn sources(sys: &ControlAffine, h: &Expr, poles: &[Complex64], prefix: &str) -> (String, String) {
     let placement = Placement::Poles(poles.to_vec());
     let rust = generate(
         sys,
@@ -227,10 +220,38 @@ fn check<const N: usize>(
         &placement,
         &CodegenOptions {
             lang: Lang::C,
-            prefix: Some(prefix.clone()),
+            prefix: Some(prefix.into()),
         },
     )
     .unwrap();
+    (rust, c)
+}
+
+/// Generates, compiles and compares at `points` seeded states of `bounds`.
+fn check<const N: usize>(
+    sys: &ControlAffine,
+    h: &Expr,
+    poles: &[Complex64],
+    bounds: &[(f64, f64)],
+    tag: &str,
+) {
+    let prefix = format!("t_{tag}");
+    let (rust, c) = sources(sys, h, poles, &prefix);
+    compare::<N>(sys, h, poles, &rust, &c, bounds, tag);
+}
+
+/// Compiles the generated `rust` and `c` (prefix `t_TAG`) and compares them with the library's
+/// controller of `sys`, output `h`, poles `poles` at 64 seeded states of `bounds`.
+fn compare<const N: usize>(
+    sys: &ControlAffine,
+    h: &Expr,
+    poles: &[Complex64],
+    rust: &str,
+    c: &str,
+    bounds: &[(f64, f64)],
+    tag: &str,
+) {
+    let prefix = format!("t_{tag}");
     let lin = FeedbackLinearization::new(sys, h).unwrap();
     let k = chain_gains(poles).unwrap();
     let ctrl =
@@ -240,8 +261,8 @@ fn check<const N: usize>(
         .map(|_| bounds.iter().map(|&(lo, hi)| r.uniform(lo, hi)).collect())
         .collect();
     let want: Vec<Vec<f64>> = xs.iter().map(|x| library(sys, &ctrl, x)).collect();
-    let mut results = vec![("Rust", run_rust(&rust, tag, &xs))];
-    if let Some(v) = run_c(&c, &prefix, N, tag, &xs) {
+    let mut results = vec![("Rust", run_rust(rust, tag, &xs))];
+    if let Some(v) = run_c(c, &prefix, N, tag, &xs) {
         results.push(("C", v));
     }
     for (lang, got) in &results {
@@ -327,6 +348,43 @@ fn family_controllers_compile_and_agree() {
 }
 
 #[test]
+fn parameter_functions_become_derived_constants() {
+    // sqrt, sin and a half power of parameters: derived constants that are no Rust `const`
+    // (a `let` in each function reading them) and C locals calling math.h
+    let sys = brunovsky_plants::parse_system(
+        r#"
+name = "scaled pendulum"
+states = ["th", "om"]
+inputs = ["tau"]
+output = "th"
+[params]
+g = 9.81
+l = 0.75
+c = 0.3
+a = 0.4
+[dynamics]
+f = ["om", "-sqrt(g/l)*sin(th) - c*sin(a)*om + l^(3/2)*om^2"]
+g = ["0", "1/(l*exp(a))"]
+"#,
+        "test",
+    )
+    .unwrap();
+    let poles = real(&[-1.0, -2.0]);
+    let (rust, c) = sources(&sys, &sys.outputs()[0], &poles, "t_pf");
+    assert!(rust.contains("    let d") && rust.contains("M::sqrt("), "{rust}");
+    assert!(c.contains("const double d") && c.contains("sqrt("), "{c}");
+    compare::<2>(
+        &sys,
+        &sys.outputs()[0],
+        &poles,
+        &rust,
+        &c,
+        &[(-2.0, 2.0), (-2.0, 2.0)],
+        "pf",
+    );
+}
+
+#[test]
 fn refusals_name_the_problem() {
     let sys = load_system(systems_dir().join("two_link_arm.toml")).unwrap();
     let e = generate(
@@ -398,4 +456,175 @@ fn the_summary_names_parameters_gains_and_the_singular_set() {
         c.contains("void Khalil_Example_13_1_u(const double *x, double *u)"),
         "{c}"
     );
+}
+
+/// The derived constants of the generated Rust (`/// `FORMULA``, `pub const Dj: f64 = …;`), as
+/// (name, formula text with `k[i]` written `k_i`).
+fn derived_consts(rust: &str) -> Vec<(String, String)> {
+    let lines: Vec<&str> = rust.lines().collect();
+    let mut out = Vec::new();
+    for w in lines.windows(2) {
+        if let (Some(doc), Some(def)) = (w[0].strip_prefix("/// `"), w[1].strip_prefix("pub const D")) {
+            let name = format!("D{}", def.split(':').next().unwrap());
+            let mut text = doc.trim_end_matches('`').to_string();
+            for i in 0..16 {
+                text = text.replace(&format!("k[{i}]"), &format!("k_{i}"));
+            }
+            out.push((name, text));
+        }
+    }
+    out
+}
+
+#[test]
+fn derived_constants_equal_their_parameter_expressions() {
+    // the file-level constants of the Rust file, compiled and printed, against their formula
+    // (the comment above each) evaluated by the library with the parameters and gains: both
+    // evaluate a formula of at most ~40 operations on values below ~1e3 in different orders, so
+    // they agree to 1e-12 (1 + |v|); a formula that does not match its constant is off by O(1)
+    let sys = FlexibleJoint::default().control_affine();
+    let poles = real(&[-1.0, -2.0, -3.0, -4.0]);
+    let (rust, _) = sources(&sys, &sys.outputs()[0], &poles, "t_dc");
+    let consts = derived_consts(&rust);
+    assert!(consts.len() >= 10, "derived constants expected:\n{rust}");
+    let d = scratch_dir("dc_rs");
+    std::fs::write(d.join("gen.rs"), &rust).unwrap();
+    let mut main = String::from("#![allow(dead_code)]\nmod ctrl { include!(\"gen.rs\"); }\nfn main() {\n");
+    for (name, _) in &consts {
+        let _ = writeln!(main, "    println!(\"{{:016x}}\", ctrl::{name}.to_bits());");
+    }
+    main.push_str("}\n");
+    std::fs::write(d.join("main.rs"), main).unwrap();
+    let rustc = std::env::var("RUSTC").unwrap_or_else(|_| "rustc".into());
+    run(
+        Command::new(&rustc).current_dir(&d).args([
+            "--edition",
+            "2021",
+            "-D",
+            "warnings",
+            "-o",
+            "driver",
+            "main.rs",
+        ]),
+        "rustc (derived constants)",
+    );
+    let out = Command::new(d.join("driver")).output().unwrap();
+    assert!(out.status.success());
+    let got: Vec<f64> = String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|w| f64::from_bits(u64::from_str_radix(w, 16).unwrap()))
+        .collect();
+    std::fs::remove_dir_all(&d).unwrap();
+    assert_eq!(got.len(), consts.len());
+    let mut at: HashMap<brunovsky_sym::Symbol, f64> = HashMap::new();
+    for (p, v) in sys.params() {
+        at.insert(p.clone(), v.unwrap());
+    }
+    for (i, k) in chain_gains(&poles).unwrap().iter().enumerate() {
+        at.insert(brunovsky_sym::Symbol::new(&format!("k_{i}")), *k);
+    }
+    for ((name, text), v) in consts.iter().zip(&got) {
+        let want = brunovsky_sym::parse(text)
+            .unwrap_or_else(|e| panic!("{name}: `{text}`: {e}"))
+            .eval(&at)
+            .unwrap();
+        assert!(
+            (want - v).abs() <= 1e-12 * (1.0 + want.abs()),
+            "{name} = {v:e}, its formula `{text}` = {want:e}"
+        );
+    }
+}
+
+#[test]
+fn edited_parameters_are_read_by_the_code() {
+    // the named constants are what the code computes with: the generated files with two
+    // parameters changed in place (K 10 -> 7.5, m 1 -> 1.25) agree with the library's controller
+    // of the system with those values, to the tolerance of `check`
+    let path = systems_dir().join("flexible_joint.toml");
+    let sys = load_system(&path).unwrap();
+    let text = std::fs::read_to_string(&path).unwrap();
+    let edited_text = text
+        .replace("K  = 10.0", "K  = 7.5")
+        .replace("m  = 1.0 ", "m  = 1.25");
+    assert_ne!(edited_text, text);
+    let edited = brunovsky_plants::parse_system(&edited_text, "edited flexible joint").unwrap();
+    let poles = real(&[-1.0, -2.0, -3.0, -4.0]);
+    let (rust, c) = sources(&sys, &sys.outputs()[0], &poles, "t_edit");
+    let edit = |src: &str, pairs: &[(&str, &str)]| {
+        let mut s = src.to_string();
+        for (from, to) in pairs {
+            assert!(s.contains(from), "`{from}` not in the generated file");
+            s = s.replace(from, to);
+        }
+        s
+    };
+    let rust = edit(
+        &rust,
+        &[
+            (
+                "pub const P_K: f64 = 1.0000000000000000e1;",
+                "pub const P_K: f64 = 7.5;",
+            ),
+            (
+                "pub const P_m: f64 = 1.0000000000000000e0;",
+                "pub const P_m: f64 = 1.25;",
+            ),
+        ],
+    );
+    let c = edit(
+        &c,
+        &[
+            ("t_edit_P_K = 1.0000000000000000e1;", "t_edit_P_K = 7.5;"),
+            ("t_edit_P_m = 1.0000000000000000e0;", "t_edit_P_m = 1.25;"),
+        ],
+    );
+    compare::<4>(
+        &edited,
+        &edited.outputs()[0],
+        &poles,
+        &rust,
+        &c,
+        &[(-2.0, 2.0); 4],
+        "edit",
+    );
+}
+
+/// The arithmetic operators of the per-call statements (`rN = …`) of function `name`.
+fn ops_of(src: &str, name: &str) -> (usize, usize) {
+    let body: Vec<&str> = src
+        .lines()
+        .skip_while(|l| !l.starts_with(&format!("void {name}(const double *x")))
+        .take_while(|l| *l != "}")
+        .filter(|l| l.trim_start().starts_with("const double r"))
+        .collect();
+    let count = |op: &str| body.iter().map(|l| l.matches(op).count()).sum::<usize>();
+    (
+        count(" + ") + count(" - ") + count(" * ") + count(" / "),
+        count(" / "),
+    )
+}
+
+#[test]
+fn named_constants_cost_what_the_folded_code_costs() {
+    // per call, the code with named parameters does the arithmetic of the folded code (within
+    // 10%) and divides by no parameter: the parameter-only parts are derived constants
+    let sys = FlexibleJoint::default().control_affine();
+    let h = Expr::symbol(&sys.states()[1]);
+    let gains = Placement::Gains(vec![-24.0, -50.0, -35.0, -10.0]);
+    let opts = CodegenOptions {
+        lang: Lang::C,
+        prefix: Some("fj".into()),
+    };
+    let named = generate(&sys, &h, &gains, &opts).unwrap();
+    let folded = brunovsky_control::generate_folded(&sys, &h, &gains, &opts).unwrap();
+    for f in ["fj_u", "fj_T", "fj_f"] {
+        let ((n_named, div_named), (n_folded, _)) = (ops_of(&named, f), ops_of(&folded, f));
+        // the folded `acc + c * t` is two operators, as `acc + d * t` is
+        assert!(n_folded > 0, "{f}: no operators found in\n{folded}");
+        assert!(
+            n_named as f64 <= 1.1 * n_folded as f64 && div_named == 0,
+            "{f}: {n_named} operators ({div_named} divisions) with named constants, {n_folded} folded"
+        );
+    }
 }
