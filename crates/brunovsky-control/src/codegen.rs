@@ -677,9 +677,17 @@ struct Hoist<'a> {
     norm: HashMap<Expr, Expr>,
     /// The derived constants: symbol `d#j` and its formula over `konst`.
     derived: Vec<(Symbol, Expr)>,
+    /// formula -> its index in `derived`
     index: HashMap<Expr, usize>,
+    /// coefficient -> how the code reads it (a derived constant, or the atom it simplified to)
+    named: HashMap<Expr, Expr>,
     terms: usize,
 }
+
+/// The monomial-product budget of the simplification of each derived constant's formula
+/// (`Expr::simplify_within`): enough for the coefficients of mechanical systems, bounded for
+/// large ones (a formula past it is kept as it came).
+const SIMPLIFY_PRODUCTS: usize = 256;
 
 /// The budget of [`HOIST_TERM_BUDGET`] was exceeded.
 struct OverBudget;
@@ -693,6 +701,7 @@ impl<'a> Hoist<'a> {
             norm: HashMap::new(),
             derived: Vec::new(),
             index: HashMap::new(),
+            named: HashMap::new(),
             terms: 0,
         }
     }
@@ -714,21 +723,32 @@ impl<'a> Hoist<'a> {
     /// The coefficient `c` as it is read in the code: a number or a single symbol as it is,
     /// anything else as the symbol of a derived constant (one per distinct formula).
     fn constant(&mut self, c: &Expr) -> Expr {
-        match c.node() {
-            Node::Rat(_) | Node::Float(_) | Node::Pi | Node::Sym(_) => c.clone(),
-            _ => {
-                let j = match self.index.get(c) {
-                    Some(&j) => j,
-                    None => {
-                        let j = self.derived.len();
-                        self.derived.push((Symbol::new(&format!("d#{j}")), c.clone()));
-                        self.index.insert(c.clone(), j);
-                        j
-                    }
-                };
-                Expr::symbol(&self.derived[j].0)
-            }
+        let atom = |e: &Expr| matches!(e.node(), Node::Rat(_) | Node::Float(_) | Node::Pi | Node::Sym(_));
+        if atom(c) {
+            return c.clone();
         }
+        if let Some(r) = self.named.get(c) {
+            return r.clone();
+        }
+        // the formula in its smallest equivalent form (for the reader, and so that equal
+        // formulas written differently are one constant; bounded work)
+        let f = c.simplify_within(SIMPLIFY_PRODUCTS);
+        let r = if atom(&f) {
+            f
+        } else {
+            let j = match self.index.get(&f) {
+                Some(&j) => j,
+                None => {
+                    let j = self.derived.len();
+                    self.derived.push((Symbol::new(&format!("d#{j}")), f.clone()));
+                    self.index.insert(f, j);
+                    j
+                }
+            };
+            Expr::symbol(&self.derived[j].0)
+        };
+        self.named.insert(c.clone(), r.clone());
+        r
     }
 
     /// `e` with its parameter-only parts replaced by derived constants.
