@@ -42,7 +42,7 @@
 //!   `t`, `f`, `g` (each `-> [f64; N]`), generic over a small `Math` trait defined in the file
 //!   (`sin`, `cos`, `tan`, `exp`, `ln`, `powf`, `sqrt`; `sin_cos` has a default): the caller
 //!   supplies the math, from `std` (`x.sin()`, then the results equal the library's bit for bit)
-//!   or from `libm` or a vendor library on a microcontroller. Constants `P_<name>`, `K`,
+//!   or from `libm` or a vendor library on a microcontroller. Constants `P_<name>`, `K`, `D<j>`,
 //!   `STATES`, `INPUTS`.
 //!
 //! Outside the domain (on the singular set, `ln` of a negative number) the functions return
@@ -361,7 +361,11 @@ fn generate_impl(
         .collect();
     inputs.extend(derived.iter().map(|(d, _)| d.clone()));
     reads.extend(dcode.iter().map(|(name, _, _)| name.clone()));
+    // the formula as the comment beside a derived constant (the code line is the formula too)
     let dtext = |e: &Expr| {
+        if brunovsky_sym::text_exceeds(e, SUMMARY_EXPR_CHARS) {
+            return format!("({} DAG nodes)", Expr::node_count_of(std::slice::from_ref(e)));
+        }
         let mut s = e.to_text();
         for i in (0..n).rev() {
             s = s.replace(&format!("k#{i}"), &format!("k[{i}]"));
@@ -565,7 +569,6 @@ fn generate_impl(
                 continue;
             }
             let text = dtext(e);
-            let text = if text.len() > 100 { String::new() } else { text };
             let _ = match opts.lang {
                 Lang::C => writeln!(
                     out,

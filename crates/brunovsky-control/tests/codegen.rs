@@ -467,6 +467,9 @@ fn derived_consts(rust: &str) -> Vec<(String, String)> {
         if let (Some(doc), Some(def)) = (w[0].strip_prefix("/// `"), w[1].strip_prefix("pub const D")) {
             let name = format!("D{}", def.split(':').next().unwrap());
             let mut text = doc.trim_end_matches('`').to_string();
+            if text.ends_with("DAG nodes)") {
+                continue; // too long to print: the code line is the only formula
+            }
             for i in 0..16 {
                 text = text.replace(&format!("k[{i}]"), &format!("k_{i}"));
             }
