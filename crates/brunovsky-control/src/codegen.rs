@@ -167,7 +167,9 @@ fn pole_text(p: &Complex64) -> String {
 /// single-input `sys`, of $T$, $f$ and $g$, in `opts.lang` (module docs for the two layouts).
 /// Every parameter of `sys` must have a value (they become named constants); the parameter-only
 /// parts of the code are derived constants computed from them (module docs), so the per-call
-/// code does the operations of [`generate_folded`]'s, up to the order of the factors.
+/// code has the shape of [`generate_folded`]'s: for the flexible joint the same number of
+/// arithmetic operations in each function and no division by a parameter; where folded numbers
+/// merge or cancel (a coefficient that is `1` for the values at hand), a few more.
 ///
 /// # Errors
 /// [`ControlError::Shape`] for a multi-input system, a gain or pole list without one entry per
