@@ -421,7 +421,7 @@ const COMPARISONS: &[Comparison] = &[
         num: "codegen_params_c_u_call",
         den: "codegen_params_c_hand_call",
         field: "seconds",
-        target: Target::Info,
+        target: Target::AtMost(1.1),
     },
     Comparison {
         id: "codegen_params_rust_vs_hand",
@@ -429,7 +429,7 @@ const COMPARISONS: &[Comparison] = &[
         num: "codegen_params_rust_u_call",
         den: "codegen_params_rust_hand_call",
         field: "seconds",
-        target: Target::Info,
+        target: Target::AtMost(1.1),
     },
     Comparison {
         id: "codegen_rust_vs_library_hand",
