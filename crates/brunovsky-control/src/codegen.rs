@@ -292,8 +292,10 @@ fn generate_impl(
         let mut konst: HashSet<Symbol> = pnames.iter().cloned().collect();
         konst.extend(ksyms.iter().cloned());
         let mut hoist = Hoist::new(&konst);
-        let mut rw =
-            |es: &[Expr]| -> Result<Vec<Expr>, OverBudget> { es.iter().map(|e| hoist.rewrite(e)).collect() };
+        let mut rw = |es: &[Expr]| -> Result<Vec<Expr>, OverBudget> {
+            let r: Vec<Expr> = es.iter().map(|e| hoist.rewrite(e)).collect::<Result<_, _>>()?;
+            Ok(hoist.push_constants(&r))
+        };
         if let (Ok(ru), Ok(rt), Ok(rf), Ok(rg)) = (rw(std::slice::from_ref(&u)), rw(&t), rw(&f), rw(&g0)) {
             u = ru.into_iter().next().expect("one expression");
             (t, f, g0) = (rt, rf, rg);
@@ -686,6 +688,8 @@ struct Hoist<'a> {
     index: HashMap<Expr, usize>,
     /// coefficient -> how the code reads it (a derived constant, or the atom it simplified to)
     named: HashMap<Expr, Expr>,
+    /// rewritten sum -> its linear form (for [`Hoist::push_constants`])
+    sums: HashMap<Expr, std::rc::Rc<Terms>>,
     terms: usize,
 }
 
@@ -707,6 +711,7 @@ impl<'a> Hoist<'a> {
             derived: Vec::new(),
             index: HashMap::new(),
             named: HashMap::new(),
+            sums: HashMap::new(),
             terms: 0,
         }
     }
@@ -769,10 +774,111 @@ impl<'a> Hoist<'a> {
             for (b, c) in ts.iter() {
                 parts.push(self.constant(c) * b);
             }
-            Expr::sum(parts)
+            let r = Expr::sum(parts);
+            if matches!(r.node(), Node::Add(_)) {
+                self.sums.insert(r.clone(), ts);
+            }
+            r
         };
         self.norm.insert(e.clone(), r.clone());
         Ok(r)
+    }
+
+    /// The rewritten outputs of one function with each product's constant factor moved into a
+    /// sum factor that nothing else in the function reads (the shortest such):
+    /// `d0 * x3 * (d1 + d2 * sin x2)` becomes `x3 * (d3 + d4 * sin x2)` with `d3 = d0 d1`,
+    /// `d4 = d0 d2`, one multiplication per call fewer (and off the chain after `sin`). A sum
+    /// read twice keeps its constants (moving them in would compute it twice).
+    fn push_constants(&mut self, outs: &[Expr]) -> Vec<Expr> {
+        // how many distinct nodes (or outputs) read each node of the function's DAG
+        let mut refs: HashMap<Expr, usize> = HashMap::new();
+        let mut seen: HashSet<Expr> = HashSet::new();
+        let mut stack: Vec<Expr> = outs.to_vec();
+        for o in outs {
+            *refs.entry(o.clone()).or_default() += 1;
+        }
+        while let Some(e) = stack.pop() {
+            if !seen.insert(e.clone()) {
+                continue;
+            }
+            for c in e.children() {
+                *refs.entry(c.clone()).or_default() += 1;
+                stack.push(c.clone());
+            }
+        }
+        let formulas: HashMap<Symbol, Expr> = self.derived.iter().cloned().collect();
+        let mut memo: HashMap<Expr, Expr> = HashMap::new();
+        outs.iter()
+            .map(|o| self.pushed(o, &refs, &formulas, &mut memo))
+            .collect()
+    }
+
+    fn pushed(
+        &mut self,
+        e: &Expr,
+        refs: &HashMap<Expr, usize>,
+        formulas: &HashMap<Symbol, Expr>,
+        memo: &mut HashMap<Expr, Expr>,
+    ) -> Expr {
+        if let Some(r) = memo.get(e) {
+            return r.clone();
+        }
+        let r = match e.node() {
+            Node::Add(v) => {
+                let ts: Vec<Expr> = v.iter().map(|t| self.pushed(t, refs, formulas, memo)).collect();
+                Expr::sum(ts)
+            }
+            Node::Mul(v) => {
+                // the constant factors (numbers, parameters, gains, derived constants) and the rest
+                let formula = |f: &Expr| -> Option<Expr> {
+                    match f.node() {
+                        Node::Rat(_) | Node::Float(_) | Node::Pi => Some(f.clone()),
+                        Node::Sym(s) if self.konst.contains(s) => Some(f.clone()),
+                        Node::Sym(s) => formulas.get(s).cloned(),
+                        _ => None,
+                    }
+                };
+                let mut c = Vec::new();
+                let mut rest = Vec::new();
+                for f in v.iter() {
+                    match formula(f) {
+                        Some(x) => c.push(x),
+                        None => rest.push(f.clone()),
+                    }
+                }
+                let target = rest
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, f)| refs.get(*f) == Some(&1))
+                    .filter_map(|(i, f)| self.sums.get(f).map(|ts| (ts.len(), i)))
+                    .min();
+                match target {
+                    Some((_, i)) if !c.is_empty() => {
+                        let c = Expr::product(c);
+                        let ts = self.sums[&rest[i]].clone();
+                        let mut parts = Vec::with_capacity(ts.len());
+                        for (b, ci) in ts.iter() {
+                            parts.push(self.constant(&(ci * &c)) * b);
+                        }
+                        rest[i] = Expr::sum(parts);
+                        let fs: Vec<Expr> = rest
+                            .iter()
+                            .map(|f| self.pushed(f, refs, formulas, memo))
+                            .collect();
+                        Expr::product(fs)
+                    }
+                    _ => {
+                        let fs: Vec<Expr> = v.iter().map(|f| self.pushed(f, refs, formulas, memo)).collect();
+                        Expr::product(fs)
+                    }
+                }
+            }
+            Node::Pow(b, k) => Expr::pow_rat(&self.pushed(b, refs, formulas, memo), *k),
+            Node::Func(f, a) => Expr::func(*f, &self.pushed(a, refs, formulas, memo)),
+            _ => e.clone(),
+        };
+        memo.insert(e.clone(), r.clone());
+        r
     }
 
     /// `e` as a linear form over parameter-only coefficients ([`Terms`]).
