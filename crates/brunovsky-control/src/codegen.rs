@@ -288,6 +288,7 @@ fn generate_impl(
     // named constants: the parameter-only parts hoisted into derived constants (the per-call
     // code then has the folded form's shape; the formulas read the named parameters)
     let mut derived: Vec<(Symbol, Expr)> = Vec::new();
+    let g_summary = g0.clone();
     if !fold {
         let mut konst: HashSet<Symbol> = pnames.iter().cloned().collect();
         konst.extend(ksyms.iter().cloned());
@@ -436,7 +437,7 @@ fn generate_impl(
     for (i, fi) in sys.f().iter().enumerate() {
         summary.push(format!("f[{i}] = {}", summary_text(fi)));
     }
-    for (i, gi) in g0.iter().enumerate() {
+    for (i, gi) in g_summary.iter().enumerate() {
         summary.push(format!("g[{i}] = {}", summary_text(gi)));
     }
     if fold {

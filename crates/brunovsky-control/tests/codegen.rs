@@ -490,6 +490,8 @@ fn derived_constants_equal_their_parameter_expressions() {
     let (rust, _) = sources(&sys, &sys.outputs()[0], &poles, "t_dc");
     let consts = derived_consts(&rust);
     assert!(consts.len() >= 10, "derived constants expected:\n{rust}");
+    // the summary and the comments print the parameters' and gains' names, no internal symbol
+    assert!(!rust.contains("d#") && !rust.contains("k#"), "{rust}");
     let d = scratch_dir("dc_rs");
     std::fs::write(d.join("gen.rs"), &rust).unwrap();
     let mut main = String::from("#![allow(dead_code)]\nmod ctrl { include!(\"gen.rs\"); }\nfn main() {\n");
