@@ -243,7 +243,7 @@ impl DormandPrince45 {
             absh: 0.0,
             hmax: 0.0,
             h: 0.0,
-            facold: 1e-4,
+            ln_facold: FACOLD_MIN.ln(),
             t_old: 0.0,
             y_old: zeros(dim),
             k: std::array::from_fn(|_| zeros(dim)),
@@ -277,8 +277,9 @@ where
     hmax: f64,
     /// Signed size of the last accepted step.
     h: f64,
-    /// Standard control: error of the last accepted step (PI memory).
-    facold: f64,
+    /// Standard control: $\ln \max(\mathrm{err}_{old}, 10^{-4})$ of the last
+    /// accepted step (PI memory).
+    ln_facold: f64,
     t_old: f64,
     y_old: OVector<f64, D>,
     /// Stages of the last accepted step (k[6] = f(t, y) after it).
@@ -298,6 +299,10 @@ const SAFE: f64 = 0.9;
 const BETA: f64 = 0.04;
 const FAC_MIN: f64 = 0.2; // step may shrink to 1/5 ...
 const FAC_MAX: f64 = 10.0; // ... and grow 10-fold
+/// The exponent of the error in the PI step factor, $1/5 - 0.75\,\beta$.
+const EXPO1: f64 = 0.2 - BETA * 0.75;
+/// The floor of the remembered error.
+const FACOLD_MIN: f64 = 1e-4;
 
 /// Hairer's automatic initial step (`hinit` of dopri5/dop853) for a method of
 /// order `order`; costs one evaluation. `work` holds three vectors of the
@@ -379,7 +384,7 @@ where
         self.y.copy_from(y);
         self.t_end = t_end;
         self.dir = (t_end - t).signum();
-        self.facold = 1e-4;
+        self.ln_facold = FACOLD_MIN.ln();
         rhs.eval_into(t, y, &mut self.k[0]);
         stats.rhs_evals += 1;
         if !is_finite(&self.k[0]) {
@@ -661,16 +666,27 @@ where
             {
                 *o = (f * hp) / (a + rt * yv.abs().max(yn.abs()));
             }
-            let err = (norm_sq(r) / r.len() as f64).sqrt();
+            let mean_sq = norm_sq(r) / r.len() as f64;
+            let err = mean_sq.sqrt();
             let nonfinite = !err.is_finite() || !is_finite(&self.y_new) || !is_finite(&self.k[6]);
-            let fac11 = err.powf(0.2 - BETA * 0.75);
+            // Hairer's step factor in logarithms, h_new = |h| / fac with
+            // fac = clamp(err^EXPO1 / (SAFE facold^BETA), 1/FAC_MAX, 1/FAC_MIN), as
+            // |h| clamp(exp(ln SAFE + BETA ln facold - EXPO1 ln err), FAC_MIN, FAC_MAX): one ln and
+            // one exp per step where the powers take two pow calls and three divisions (the same
+            // factor to a few ulps). ln err is taken from the mean square (the square root only
+            // decides acceptance), so the step-size chain from the last stage to the next step
+            // has no sqrt, pow or division in it. err = 0 gives ln err = -inf and the largest
+            // growth, as err^0.17 = 0 does.
+            let ln_err = 0.5 * mean_sq.ln();
             if !nonfinite && err <= 1.0 {
-                let fac = (fac11 / self.facold.powf(BETA) / SAFE).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
-                let mut absh_new = hp.abs() / fac;
+                let grow = (SAFE.ln() + BETA * self.ln_facold - EXPO1 * ln_err)
+                    .exp()
+                    .clamp(FAC_MIN, FAC_MAX);
+                let mut absh_new = hp.abs() * grow;
                 if rejected {
                     absh_new = absh_new.min(hp.abs());
                 }
-                self.facold = err.max(1e-4);
+                self.ln_facold = ln_err.max(FACOLD_MIN.ln());
                 self.accept(t_new, hp, stats);
                 self.absh = absh_new;
                 self.k0_pending = true;
@@ -679,12 +695,12 @@ where
             stats.rejected += 1;
             rejected = true;
             last_nonfinite = nonfinite;
-            let shrink = if nonfinite {
-                1.0 / FAC_MIN
+            self.absh = if nonfinite {
+                hp.abs() / (1.0 / FAC_MIN)
             } else {
-                (fac11 / SAFE).min(1.0 / FAC_MIN)
+                // |h| / min(err^EXPO1 / SAFE, 1/FAC_MIN)
+                hp.abs() * (SAFE.ln() - EXPO1 * ln_err).exp().max(FAC_MIN)
             };
-            self.absh = hp.abs() / shrink;
         }
     }
 }
