@@ -173,6 +173,9 @@ where
     Ok(())
 }
 
+/// Output rows reserved up front when every step is an output row.
+const STEP_ROWS: usize = 128;
+
 /// Run `stepper` over `span`.
 pub(crate) fn drive<D: Dim, St: Stepper<D>, F: Field<D>>(
     stepper: &mut St,
@@ -201,6 +204,10 @@ where
     let mut next = 0;
     match output {
         Output::Steps => {
+            // room for the first STEP_ROWS rows at once (a short solve does not regrow
+            // its output vectors six times)
+            t_out.reserve(STEP_ROWS);
+            y_out.reserve(STEP_ROWS);
             t_out.push(t0);
             y_out.push(y0.clone());
         }
