@@ -91,13 +91,14 @@ where
 {
     let (_, y) = sol.last().expect("a row");
     println!(
-        "{case}: rows {}, steps {}, rejected {}, rhs_evals {}, y_end {:?}, fingerprint {:016x}",
+        "{case}: rows {}, steps {}, rejected {}, rhs_evals {}, y_end {:?}, fingerprint {:016x}, first row step {:e}",
         sol.len(),
         sol.stats.steps,
         sol.stats.rejected,
         sol.stats.rhs_evals,
         y.as_slice(),
-        fingerprint(sol)
+        fingerprint(sol),
+        sol.t[1] - sol.t[0]
     );
 }
 

@@ -25,7 +25,10 @@ pub enum StepControl {
     /// $sc_i = atol_i + rtol_i \max(|y_i|, |y_{new,i}|)$, accepted when
     /// $\mathrm{err} \le 1$; PI step update $h_{new} = h / \mathrm{fac}$ with
     /// $\mathrm{fac} = \mathrm{clamp}(\mathrm{err}^{0.17} / (0.9\,\mathrm{err}_{old}^{0.04}), 0.1, 5)$,
-    /// no growth right after a rejection; Hairer's automatic initial step;
+    /// no growth right after a rejection (the factor is formed in logarithms,
+    /// $h_{new} = |h|\,\mathrm{clamp}(\exp(\ln 0.9 + 0.04 \ln \mathrm{err}_{old} - 0.17 \ln \mathrm{err}), 0.2, 10)$
+    /// with $\ln \mathrm{err} = \tfrac12 \ln \mathrm{err}^2$: one `ln` and one `exp` per
+    /// step, equal to the powers to a few ulps); Hairer's automatic initial step;
     /// `max_step` defaults to the interval length; the last step is stretched
     /// when $t + 1.01 h$ passes `t_end`.
     #[default]
