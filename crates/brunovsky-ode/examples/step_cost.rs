@@ -78,7 +78,9 @@ where
         for s in &d.segments {
             for i in 0..=8 {
                 let (t0, h) = s.span();
-                s.eval(t0 + h * i as f64 / 8.0).iter().for_each(|v| eat(v.to_bits()));
+                s.eval(t0 + h * i as f64 / 8.0)
+                    .iter()
+                    .for_each(|v| eat(v.to_bits()));
             }
         }
     }
@@ -126,9 +128,15 @@ fn main() -> Result<(), brunovsky_ode::OdeError> {
     for (rtol, atol) in [(1e-6, 1e-9), (1e-9, 1e-12), (1e-3, 1e-6)] {
         let dp = DormandPrince45::new(rtol, atol);
         print(&format!("solve {rtol:e}"), &dp.solve(&mut rhs, 0.0, &x0, 10.0)?);
-        print(&format!("solve_at {rtol:e}"), &dp.solve_at(&mut rhs, &times, &x0)?);
+        print(
+            &format!("solve_at {rtol:e}"),
+            &dp.solve_at(&mut rhs, &times, &x0)?,
+        );
         let dense = dp.clone().with_dense(true);
-        print(&format!("dense {rtol:e}"), &dense.solve(&mut rhs, 0.0, &x0, 10.0)?);
+        print(
+            &format!("dense {rtol:e}"),
+            &dense.solve(&mut rhs, 0.0, &x0, 10.0)?,
+        );
         let mut f_dyn = |t: f64, y: &DVector<f64>, dy: &mut DVector<f64>| {
             let v = rhs.eval(t, &Vector4::new(y[0], y[1], y[2], y[3]));
             dy.copy_from_slice(v.as_slice());
@@ -144,7 +152,10 @@ fn main() -> Result<(), brunovsky_ode::OdeError> {
             &dp.integrate(&mut rhs, &x0, Span::new(0.0, 10.0).breakpoints(&bps))?,
         );
         let ode45 = DormandPrince45::ode45().with_rtol(rtol).with_atol(atol);
-        print(&format!("ode45 {rtol:e}"), &ode45.solve_at(&mut rhs, &times, &x0)?);
+        print(
+            &format!("ode45 {rtol:e}"),
+            &ode45.solve_at(&mut rhs, &times, &x0)?,
+        );
         print(
             &format!("ode45 dense {rtol:e}"),
             &ode45.clone().with_dense(true).solve(&mut rhs, 0.0, &x0, 10.0)?,
