@@ -25,7 +25,10 @@ pub enum StepControl {
     /// $sc_i = atol_i + rtol_i \max(|y_i|, |y_{new,i}|)$, accepted when
     /// $\mathrm{err} \le 1$; PI step update $h_{new} = h / \mathrm{fac}$ with
     /// $\mathrm{fac} = \mathrm{clamp}(\mathrm{err}^{0.17} / (0.9\,\mathrm{err}_{old}^{0.04}), 0.1, 5)$,
-    /// no growth right after a rejection; Hairer's automatic initial step;
+    /// no growth right after a rejection (the factor is formed in logarithms,
+    /// $h_{new} = |h|\,\mathrm{clamp}(\exp(\ln 0.9 + 0.04 \ln \mathrm{err}_{old} - 0.17 \ln \mathrm{err}), 0.2, 10)$
+    /// with $\ln \mathrm{err} = \tfrac12 \ln \mathrm{err}^2$: one `ln` and one `exp` per
+    /// step, equal to the powers to a few ulps); Hairer's automatic initial step;
     /// `max_step` defaults to the interval length; the last step is stretched
     /// when $t + 1.01 h$ passes `t_end`.
     #[default]
@@ -243,7 +246,7 @@ impl DormandPrince45 {
             absh: 0.0,
             hmax: 0.0,
             h: 0.0,
-            facold: 1e-4,
+            ln_facold: FACOLD_MIN.ln(),
             t_old: 0.0,
             y_old: zeros(dim),
             k: std::array::from_fn(|_| zeros(dim)),
@@ -277,8 +280,9 @@ where
     hmax: f64,
     /// Signed size of the last accepted step.
     h: f64,
-    /// Standard control: error of the last accepted step (PI memory).
-    facold: f64,
+    /// Standard control: $\ln \max(\mathrm{err}_{old}, 10^{-4})$ of the last
+    /// accepted step (PI memory).
+    ln_facold: f64,
     t_old: f64,
     y_old: OVector<f64, D>,
     /// Stages of the last accepted step (k[6] = f(t, y) after it).
@@ -298,6 +302,29 @@ const SAFE: f64 = 0.9;
 const BETA: f64 = 0.04;
 const FAC_MIN: f64 = 0.2; // step may shrink to 1/5 ...
 const FAC_MAX: f64 = 10.0; // ... and grow 10-fold
+/// The exponent of the error in the PI step factor, $1/5 - 0.75\,\beta$.
+const EXPO1: f64 = 0.2 - BETA * 0.75;
+/// The floor of the remembered error.
+const FACOLD_MIN: f64 = 1e-4;
+
+/// The standard control's step growth after an accepted step with error
+/// `err` when the last accepted one had `facold` (both as natural logarithms):
+/// $1/\mathrm{clamp}(\mathrm{err}^{0.17} / (0.9\,\mathrm{facold}^{0.04}), 0.1, 5)$, formed as
+/// $\mathrm{clamp}(\exp(\ln 0.9 + 0.04 \ln \mathrm{facold} - 0.17 \ln \mathrm{err}), 0.2, 10)$.
+#[inline]
+fn pi_growth(ln_err: f64, ln_facold: f64) -> f64 {
+    (SAFE.ln() + BETA * ln_facold - EXPO1 * ln_err)
+        .exp()
+        .clamp(FAC_MIN, FAC_MAX)
+}
+
+/// The standard control's step factor after a rejected step with finite
+/// error `err` (as its natural logarithm):
+/// $1/\min(\mathrm{err}^{0.17} / 0.9, 5)$, formed as $\max(\exp(\ln 0.9 - 0.17 \ln \mathrm{err}), 0.2)$.
+#[inline]
+fn rejection_shrink(ln_err: f64) -> f64 {
+    (SAFE.ln() - EXPO1 * ln_err).exp().max(FAC_MIN)
+}
 
 /// Hairer's automatic initial step (`hinit` of dopri5/dop853) for a method of
 /// order `order`; costs one evaluation. `work` holds three vectors of the
@@ -379,7 +406,7 @@ where
         self.y.copy_from(y);
         self.t_end = t_end;
         self.dir = (t_end - t).signum();
-        self.facold = 1e-4;
+        self.ln_facold = FACOLD_MIN.ln();
         rhs.eval_into(t, y, &mut self.k[0]);
         stats.rhs_evals += 1;
         if !is_finite(&self.k[0]) {
@@ -661,16 +688,24 @@ where
             {
                 *o = (f * hp) / (a + rt * yv.abs().max(yn.abs()));
             }
-            let err = (norm_sq(r) / r.len() as f64).sqrt();
+            let mean_sq = norm_sq(r) / r.len() as f64;
+            let err = mean_sq.sqrt();
             let nonfinite = !err.is_finite() || !is_finite(&self.y_new) || !is_finite(&self.k[6]);
-            let fac11 = err.powf(0.2 - BETA * 0.75);
+            // Hairer's step factor in logarithms, h_new = |h| / fac with
+            // fac = clamp(err^EXPO1 / (SAFE facold^BETA), 1/FAC_MAX, 1/FAC_MIN), as
+            // |h| clamp(exp(ln SAFE + BETA ln facold - EXPO1 ln err), FAC_MIN, FAC_MAX): one ln and
+            // one exp per step where the powers take two pow calls and three divisions (the same
+            // factor to a few ulps). ln err is taken from the mean square (the square root only
+            // decides acceptance), so the step-size chain from the last stage to the next step
+            // has no sqrt, pow or division in it. err = 0 gives ln err = -inf and the largest
+            // growth, as err^0.17 = 0 does.
+            let ln_err = 0.5 * mean_sq.ln();
             if !nonfinite && err <= 1.0 {
-                let fac = (fac11 / self.facold.powf(BETA) / SAFE).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
-                let mut absh_new = hp.abs() / fac;
+                let mut absh_new = hp.abs() * pi_growth(ln_err, self.ln_facold);
                 if rejected {
                     absh_new = absh_new.min(hp.abs());
                 }
-                self.facold = err.max(1e-4);
+                self.ln_facold = ln_err.max(FACOLD_MIN.ln());
                 self.accept(t_new, hp, stats);
                 self.absh = absh_new;
                 self.k0_pending = true;
@@ -679,12 +714,58 @@ where
             stats.rejected += 1;
             rejected = true;
             last_nonfinite = nonfinite;
-            let shrink = if nonfinite {
-                1.0 / FAC_MIN
+            self.absh = if nonfinite {
+                hp.abs() / (1.0 / FAC_MIN)
             } else {
-                (fac11 / SAFE).min(1.0 / FAC_MIN)
+                hp.abs() * rejection_shrink(ln_err)
             };
-            self.absh = hp.abs() / shrink;
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The step factors in logarithms against Hairer's powers and divisions,
+    /// over errors from 1e-14 to 1e3 and remembered errors from 1e-4 to 1.
+    /// Error model: the exponent of `exp` is a sum of three terms of size at
+    /// most 6 with relative rounding eps each (absolute error <= ~4e-15),
+    /// and each side rounds ~4 more times, so they agree to 16 eps relative
+    /// (measured: 2.9 eps);
+    /// a wrong constant or sign misses by far more.
+    #[test]
+    fn log_domain_factors_match_the_powers() {
+        let tol = 16.0 * f64::EPSILON;
+        let mut worst: f64 = 0.0;
+        for i in 0..=340 {
+            let err = 10f64.powf(-14.0 + 0.05 * i as f64);
+            // rejected steps (err > 1): |h| / min(err^0.17 / SAFE, 1/FAC_MIN)
+            if err > 1.0 {
+                let want = 1.0 / (err.powf(0.2 - BETA * 0.75) / SAFE).min(1.0 / FAC_MIN);
+                let got = rejection_shrink(0.5 * (err * err).ln());
+                worst = worst.max((got - want).abs() / want);
+                continue;
+            }
+            for j in 0..=8 {
+                let facold = 10f64.powf(-0.5 * j as f64);
+                let fac = (err.powf(0.2 - BETA * 0.75) / facold.powf(BETA) / SAFE)
+                    .clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
+                let want = 1.0 / fac;
+                let got = pi_growth(0.5 * (err * err).ln(), facold.ln());
+                worst = worst.max((got - want).abs() / want);
+            }
+        }
+        assert!(worst <= tol, "largest relative difference {worst:e} > {tol:e}");
+    }
+
+    /// The limits: growth at most FAC_MAX (also for err = 0, ln = -inf),
+    /// shrink at least FAC_MIN (also for a huge error).
+    #[test]
+    fn log_domain_factors_are_clamped() {
+        assert_eq!(pi_growth(f64::NEG_INFINITY, FACOLD_MIN.ln()), FAC_MAX);
+        assert!((pi_growth(0.0, 0.0) - SAFE).abs() <= 2.0 * f64::EPSILON);
+        assert_eq!(rejection_shrink(1e6), FAC_MIN);
+        assert!(rejection_shrink(0.0) <= SAFE * (1.0 + f64::EPSILON));
     }
 }
