@@ -113,6 +113,7 @@ pub fn search_linearizing_outputs(
     }
     let n = sys.n();
     let chain = ad_chain(&sys.f, &sys.g[0], n - 1, &sys.states);
+    let screen = ChainAtPoint::new(sys, &chain);
     let mut tried = 0;
     let mut found = vec![];
     for s in &sys.states {
@@ -139,12 +140,16 @@ pub fn search_linearizing_outputs(
             if nonzero.len() < 2 || nonzero[0] < 0 {
                 continue;
             }
+            tried += 1;
+            if screen.as_ref().is_some_and(|sc| sc.proves_failure(&coeffs)) {
+                // L_(ad_f^k g) lambda != 0 for some k < n-1, proved at one point
+                continue;
+            }
             let lambda = coeffs
                 .iter()
                 .zip(&sys.states)
                 .filter(|(d, _)| **d != 0)
                 .fold(Expr::zero(), |acc, (d, s)| acc + Expr::int(*d) * Expr::symbol(s));
-            tried += 1;
             let check = check_with_chain(sys, &lambda, &chain);
             if check.works {
                 found.push(check);
@@ -152,4 +157,68 @@ pub fn search_linearizing_outputs(
         }
     }
     Ok(OutputSearch { tried, found })
+}
+
+/// The fields $\mathrm{ad}_f^k g$, $k = 0..n-2$, enclosed by interval arithmetic at one fixed
+/// point: a screen for the combinations $\lambda = \sum_i c_i x_i$ of the search. There
+/// $L_{\mathrm{ad}_f^k g} \lambda = \sum_i c_i (\mathrm{ad}_f^k g)_i$, and when the enclosure of
+/// that sum excludes 0 (every entry defined there) it is not identically zero: $\lambda$ fails,
+/// a proof, so the exact check is skipped. Any other outcome leaves the candidate to the exact
+/// check, so the search finds exactly the same outputs.
+struct ChainAtPoint {
+    /// `fields[k][i]`: the enclosure of $(\mathrm{ad}_f^k g)_i$ at the point.
+    fields: Vec<Vec<brunovsky_sym::Enclosure>>,
+}
+
+/// The screening point's coordinates: fixed, irrational-looking, away from the usual special
+/// values (0, 1, multiples of pi/2).
+const SCREEN_POINT: [f64; 6] = [0.5317, -0.6143, 0.7389, -0.3521, 0.4271, -0.2963];
+
+impl ChainAtPoint {
+    fn new(sys: &ControlAffine, chain: &[Vec<Expr>]) -> Option<Self> {
+        let n = sys.n();
+        if n < 2 || n > SCREEN_POINT.len() {
+            return None;
+        }
+        let bound = sys.bound_values();
+        let exprs: Vec<Expr> = chain[..n - 1]
+            .iter()
+            .flatten()
+            .map(|e| {
+                if bound.is_empty() {
+                    e.clone()
+                } else {
+                    e.subs(&bound)
+                }
+            })
+            .collect();
+        // a parameter without a value is not an input: no screen
+        let prog = brunovsky_sym::IntervalProgram::new(&exprs, &sys.states).ok()?;
+        let point: Vec<brunovsky_sym::Interval> = SCREEN_POINT[..n]
+            .iter()
+            .map(|&v| brunovsky_sym::Interval::point(v))
+            .collect();
+        let values = prog.eval(&point);
+        Some(Self {
+            fields: values.chunks(n).map(<[_]>::to_vec).collect(),
+        })
+    }
+
+    /// `true` when some $\sum_i c_i (\mathrm{ad}_f^k g)_i$, $k < n-1$, is certainly nonzero at
+    /// the point.
+    fn proves_failure(&self, coeffs: &[i64]) -> bool {
+        self.fields.iter().any(|field| {
+            let mut sum = brunovsky_sym::Interval::point(0.0);
+            for (e, &c) in field.iter().zip(coeffs) {
+                if c == 0 {
+                    continue;
+                }
+                if !e.continuous {
+                    return false;
+                }
+                sum = sum.add(e.value.scale(c as f64));
+            }
+            !sum.contains_zero()
+        })
+    }
 }

@@ -143,3 +143,75 @@ fn newton_reaching_x_only_to_its_accuracy_is_not_another_preimage() {
         "{text}"
     );
 }
+
+/// Every candidate of the output search, decided by the exact check alone (no screen).
+fn outputs_by_exact_check(sys: &ControlAffine) -> Vec<String> {
+    let n = sys.n();
+    let mut found = vec![];
+    for s in sys.states() {
+        if brunovsky_lie::check_linearizing_output(sys, &brunovsky_sym::Expr::symbol(s))
+            .unwrap()
+            .works
+        {
+            found.push(s.name().to_string());
+        }
+    }
+    for idx in 0..3usize.pow(n as u32) {
+        let mut k = idx;
+        let coeffs: Vec<i64> = (0..n)
+            .map(|_| {
+                let d = (k % 3) as i64 - 1;
+                k /= 3;
+                d
+            })
+            .collect();
+        let nonzero: Vec<i64> = coeffs.iter().copied().filter(|&d| d != 0).collect();
+        if nonzero.len() < 2 || nonzero[0] < 0 {
+            continue;
+        }
+        let lambda = coeffs
+            .iter()
+            .zip(sys.states())
+            .filter(|(d, _)| **d != 0)
+            .fold(brunovsky_sym::Expr::zero(), |acc, (d, s)| {
+                acc + brunovsky_sym::Expr::int(*d) * brunovsky_sym::Expr::symbol(s)
+            });
+        if brunovsky_lie::check_linearizing_output(sys, &lambda)
+            .unwrap()
+            .works
+        {
+            found.push(lambda.to_string());
+        }
+    }
+    found
+}
+
+#[test]
+fn the_interval_screen_of_the_output_search_finds_what_the_exact_check_finds() {
+    let systems = [
+        // a linear chain driven at two states: combinations such as x1 - x2 + x3 work
+        system(&["x1", "x2", "x3"], &["x2", "x3", "0"], &["0", "1", "1"], &[]),
+        // a trigonometric chain (only x1 works) and one with a parameter value
+        system(
+            &["x1", "x2", "x3", "x4"],
+            &["x2", "-sin(x1) + x3/2", "x4", "x1/2 - x3 + c*sin(x3)"],
+            &["0", "0", "0", "1"],
+            &[("c", 0.3)],
+        ),
+        system(
+            &["x1", "x2", "x3"],
+            &["x2 + x3", "x3*cos(x1)", "0"],
+            &["0", "1", "1"],
+            &[],
+        ),
+    ];
+    for sys in &systems {
+        let search = brunovsky_lie::search_linearizing_outputs(sys, 1).unwrap();
+        let got: Vec<String> = search.found.iter().map(|c| c.lambda.to_string()).collect();
+        assert_eq!(got, outputs_by_exact_check(sys));
+    }
+    // in the first system only a combination works: the screen must not reject it
+    let search = brunovsky_lie::search_linearizing_outputs(&systems[0], 1).unwrap();
+    let names: Vec<String> = search.found.iter().map(|c| c.lambda.to_string()).collect();
+    assert_eq!(names, ["x1 - x2 + x3"]);
+}
