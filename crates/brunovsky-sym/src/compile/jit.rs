@@ -21,7 +21,8 @@
 //!    [`NativeProgram::new`] declared, and reads `inputs[r]` only for `r < n_inputs`, reads and
 //!    writes `scratch[r]` only for registers `r < n_regs` and writes `out[i]` only for
 //!    `i < n_outputs` (those are the only loads and stores emitted, at byte offsets `8 r` /
-//!    `8 i`). [`NativeProgram::eval`] asserts `inputs.len() == n_inputs`,
+//!    `8 i`; outputs `i`, `i + 1` are written by one unaligned 16-byte store at `8 i` only when
+//!    `i + 1 < n_outputs`, so it covers exactly those two). [`NativeProgram::eval`] asserts `inputs.len() == n_inputs`,
 //!    `scratch.len() == n_regs`, `out.len() == n_outputs` before the calls, and the three slices
 //!    are distinct borrows (one shared, two exclusive), so every access is in bounds, aligned
 //!    (`f64` slices) and unaliased.
@@ -293,10 +294,26 @@ impl NativeProgram {
                     });
                 }
                 if c == n_chunks - 1 {
-                    for (i, &r) in prog.outputs.iter().enumerate() {
-                        let v = em.get(r);
-                        em.b.ins()
-                            .store(MemFlagsData::trusted(), v, params[2], off(i as R));
+                    // outputs in pairs as one 16-byte store (`out` is only 8-aligned: an
+                    // unaligned store): a caller that copies the result with 16-byte loads
+                    // (an SVector returned by value) then reads what one store wrote, so the
+                    // load is forwarded from the store buffer instead of stalling on two
+                    // 8-byte stores (same bits either way)
+                    let pair = MemFlagsData::new().with_notrap();
+                    let mut i = 0;
+                    while i < prog.outputs.len() {
+                        let v = em.get(prog.outputs[i]);
+                        if i + 1 < prog.outputs.len() {
+                            let w = em.get(prog.outputs[i + 1]);
+                            let lo = em.b.ins().scalar_to_vector(types::F64X2, v);
+                            let both = em.b.ins().insertlane(lo, w, 1);
+                            em.b.ins().store(pair, both, params[2], off(i as R));
+                            i += 2;
+                        } else {
+                            em.b.ins()
+                                .store(MemFlagsData::trusted(), v, params[2], off(i as R));
+                            i += 1;
+                        }
                     }
                 }
                 em.b.ins().return_(&[]);
