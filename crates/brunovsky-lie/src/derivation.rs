@@ -230,16 +230,11 @@ impl Derivation {
                 ),
             );
         }
-        let where_fails = if inv.failing_count == 0 && inv.settled.is_settled() {
+        let where_fails = if inv.failing_count == 0 {
             format!(
                 "no bracket leaves the span at any of the {} sample points{}",
                 inv.points,
                 settled_text(inv.settled, "involutivity at every point (it holds generically)")
-            )
-        } else if inv.failing_count == 0 {
-            format!(
-                "no bracket leaves the span at any of the {} sample points",
-                inv.points
             )
         } else if inv.involutive {
             // exact involutivity holds generically; at these points the span's rank drops

@@ -265,20 +265,15 @@ impl Distribution {
     pub fn region_rank(&self, region: &Region, tol: RankTolerance) -> Result<RegionRank, LieError> {
         tol.validate()?;
         let symbolic = self.symbolic_rank();
-        // the cross-check sample first: its parameter values (same seed) decide `settled`
-        let sample = region.cross_check().sample_for(&self.states, &self.params)?;
-        let settled = rank_settled(
-            symbolic.witness.as_ref(),
-            &sample,
-            &self.states,
-            &region.bounds,
-            &self.fields,
-        );
-        let sample = if settled.is_settled() {
-            sample
-        } else {
-            region.sample_for(&self.states, &self.params)?
-        };
+        let (sample, settled) = region.settled_sample(&self.states, &self.params, |cross| {
+            rank_settled(
+                symbolic.witness.as_ref(),
+                cross,
+                &self.states,
+                &region.bounds,
+                &self.fields,
+            )
+        })?;
         let n = self.states.len();
         let k = self.fields.len();
         let mut nf = NumFn::new(&self.fields.concat(), &self.states, &sample.params)?;
@@ -469,28 +464,23 @@ impl Distribution {
         // ---- sampled path (on the cross-check sample only when the exact path settled every
         // point of the box: involutive generically, with a rank witness of Delta that is a
         // nonzero number and entire fields and brackets, no point can fail)
-        // the cross-check sample first: its parameter values (same seed) decide `settled`
-        let sample = region.cross_check().sample_for(&self.states, &self.params)?;
         let involutive_generically = exact_decided
             && brackets
                 .iter()
                 .all(|b| b.in_span.as_ref().is_some_and(|z| z.zero));
-        let settled = if involutive_generically && brackets.iter().all(|b| Expr::all_entire(&b.field)) {
-            rank_settled(
-                symbolic.witness.as_ref(),
-                &sample,
-                &self.states,
-                &region.bounds,
-                &self.fields,
-            )
-        } else {
-            Settled::No
-        };
-        let sample = if settled.is_settled() {
-            sample
-        } else {
-            region.sample_for(&self.states, &self.params)?
-        };
+        let (sample, settled) = region.settled_sample(&self.states, &self.params, |cross| {
+            if involutive_generically && brackets.iter().all(|b| Expr::all_entire(&b.field)) {
+                rank_settled(
+                    symbolic.witness.as_ref(),
+                    cross,
+                    &self.states,
+                    &region.bounds,
+                    &self.fields,
+                )
+            } else {
+                Settled::No
+            }
+        })?;
         let mut all: Vec<Expr> = self.fields.concat();
         for b in &brackets {
             all.extend(b.field.iter().cloned());
@@ -718,12 +708,7 @@ pub(crate) fn rank_settled(
     if !fields.iter().all(|f| Expr::all_entire(f)) {
         return Settled::No;
     }
-    let values = sample.exact_values();
-    let w = if values.is_empty() {
-        w.clone()
-    } else {
-        w.subs(&values)
-    };
+    let w = sample.substitute(w);
     if let Some(r) = w.as_rational() {
         return if r.is_zero() {
             Settled::No

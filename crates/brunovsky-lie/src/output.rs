@@ -113,7 +113,6 @@ pub fn search_linearizing_outputs(
     }
     let n = sys.n();
     let chain = ad_chain(&sys.f, &sys.g[0], n - 1, &sys.states);
-    let screen = ChainAtPoint::new(sys, &chain);
     let mut tried = 0;
     let mut found = vec![];
     for s in &sys.states {
@@ -125,6 +124,7 @@ pub fn search_linearizing_outputs(
     }
     let c = max_coefficient.max(0);
     if c > 0 && (2..=MAX_COMBINATION_STATES).contains(&n) {
+        let screen = ChainAtPoint::new(sys, &chain);
         let base = (2 * c + 1) as usize;
         let total = base.pow(n as u32);
         for idx in 0..total {
@@ -172,7 +172,7 @@ struct ChainAtPoint {
 
 /// The screening point's coordinates: fixed, irrational-looking, away from the usual special
 /// values (0, 1, multiples of pi/2).
-const SCREEN_POINT: [f64; 6] = [0.5317, -0.6143, 0.7389, -0.3521, 0.4271, -0.2963];
+const SCREEN_POINT: [f64; MAX_COMBINATION_STATES] = [0.5317, -0.6143, 0.7389, -0.3521, 0.4271, -0.2963];
 
 impl ChainAtPoint {
     fn new(sys: &ControlAffine, chain: &[Vec<Expr>]) -> Option<Self> {

@@ -170,6 +170,25 @@ impl Region {
         r
     }
 
+    /// The sample of a pass the exact analysis may have settled: `decide` is shown the
+    /// [`Region::cross_check`] sample (whose parameter values are the whole sample's: same
+    /// seed) and says whether the pass is settled. A settled pass keeps that sample; any other
+    /// gets the whole sample (grid, random and user points), built only then.
+    pub(crate) fn settled_sample(
+        &self,
+        states: &[Symbol],
+        params: &BTreeMap<Symbol, Option<f64>>,
+        decide: impl FnOnce(&Sample) -> crate::Settled,
+    ) -> Result<(Sample, crate::Settled), LieError> {
+        let cross = self.cross_check().sample_for(states, params)?;
+        let settled = decide(&cross);
+        if settled.is_settled() {
+            Ok((cross, settled))
+        } else {
+            Ok((self.sample_for(states, params)?, settled))
+        }
+    }
+
     /// All sample points: grid, then random, then user points.
     pub fn points(&self) -> Vec<Vec<f64>> {
         let n = self.dim();
@@ -287,13 +306,18 @@ pub(crate) struct Sample {
 }
 
 impl Sample {
-    /// The sample's parameter values as exact numbers (short decimals as rationals, see
-    /// `num_expr`), for substituting into a formula whose value must be decided exactly.
-    pub(crate) fn exact_values(&self) -> std::collections::HashMap<Symbol, brunovsky_sym::Expr> {
-        self.params
+    /// `e` with the sample's parameter values substituted as exact numbers (short decimals as
+    /// rationals, see `num_expr`), for a formula whose value must be decided exactly.
+    pub(crate) fn substitute(&self, e: &brunovsky_sym::Expr) -> brunovsky_sym::Expr {
+        if self.params.is_empty() {
+            return e.clone();
+        }
+        let values: std::collections::HashMap<Symbol, brunovsky_sym::Expr> = self
+            .params
             .iter()
             .map(|(p, v)| (p.clone(), crate::system::num_expr(*v)))
-            .collect()
+            .collect();
+        e.subs(&values)
     }
 
     pub(crate) fn method(&self) -> crate::Method {

@@ -127,8 +127,8 @@ fn round_trip_holds(
 /// The sampled check $T^{-1}(T(x)) = x$ over a region.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RoundTripCheck {
-    /// Number of points: the region's sample (its [`Region::cross_check`] when
-    /// `settled_exactly`), or every k-th of it when the sample times the
+    /// Number of points: the region's sample (its [`Region::cross_check`] when `settled`),
+    /// or every k-th of it when the sample times the
     /// size of $T$ and its Jacobian exceeds [`ROUND_TRIP_WORK`] (never fewer than
     /// [`ROUND_TRIP_MIN_POINTS`]).
     pub points: usize,
@@ -308,28 +308,24 @@ impl FeedbackLinearization {
     /// never flag a failure); region and evaluation errors.
     pub fn check_round_trip(&self, region: &Region, tol: f64) -> Result<RoundTripCheck, LieError> {
         crate::numeric::validate_positive_tol("round-trip tol", tol, "1e-9")?;
-        // the cross-check sample first: its parameter values (same seed) decide `settled`
-        let sample = region.cross_check().sample_for(&self.states, &self.params)?;
         // a closed form whose every pivot is a nonzero number, over an entire T, makes T a
         // bijection of R^n with that inverse: no point of any box can fail, so the grid (which
         // would look for other preimages) is left out and the random points cross-check it
-        let settled = self.inverse.as_ref().is_some_and(|inv| {
-            let values = sample.exact_values();
-            inv.steps.iter().all(|st| {
-                let a = if values.is_empty() {
-                    st.coefficient.clone()
-                } else {
-                    st.coefficient.subs(&values)
-                };
-                a.as_rational().is_some_and(|r| !r.is_zero())
-            })
-        }) && Expr::all_entire(&self.t);
-        let settled = if settled { Settled::Everywhere } else { Settled::No };
-        let sample = if settled.is_settled() {
-            sample
-        } else {
-            region.sample_for(&self.states, &self.params)?
-        };
+        let (sample, settled) = region.settled_sample(&self.states, &self.params, |cross| {
+            let pivots_nonzero = self.inverse.as_ref().is_some_and(|inv| {
+                inv.steps.iter().all(|st| {
+                    cross
+                        .substitute(&st.coefficient)
+                        .as_rational()
+                        .is_some_and(|r| !r.is_zero())
+                })
+            });
+            if pivots_nonzero && Expr::all_entire(&self.t) {
+                Settled::Everywhere
+            } else {
+                Settled::No
+            }
+        })?;
         let n = self.n();
         let mut t = NumFn::new(&self.t, &self.states, &sample.params)?;
         let mut maps = NewtonMaps::new(&self.t, &self.jacobian, &self.states, &sample.params)?;
@@ -392,12 +388,10 @@ impl FeedbackLinearization {
                 Ok(sol) => {
                     let e = rel(&sol.x, x);
                     // the same point reached inaccurately (an ill-conditioned Jacobian: the
-                    // residual test holds while x is off by more than tol): Newton started at x
-                    // itself lands at the same place, which a distinct preimage would not
+                    // residual test holds while x is off by more than tol). Newton's residual
+                    // test admits |T(x') - z| <= tol_N (1 + |z|), hence |x' - x| up to about
+                    // |J(x)^-1| tol_N (1 + |z|) (with a factor 10 for the linearization)
                     let same_point = e > tol && {
-                        // Newton's accuracy at x: its residual test admits
-                        // |T(x') - z| <= tol (1 + |z|), hence |x' - x| up to about
-                        // |J(x)^-1| tol (1 + |z|) (with a factor 10 for the linearization)
                         let j = DMatrix::from_row_slice(n, n, &maps.jac.eval_vec(x));
                         let reach = j.try_inverse().map(|ji| {
                             let norm = ji
