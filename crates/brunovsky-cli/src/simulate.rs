@@ -133,6 +133,10 @@ pub(crate) fn unstable_poles_warning(poles: &[Complex64]) -> Option<String> {
 }
 
 /// Why `simulate` stopped early: the trajectory reached the singular set.
+/// Reruns up to a failure (each ending before the previous rerun's own failure) before the
+/// trajectory is given up.
+const RERUN_ATTEMPTS: u32 = 12;
+
 struct Stop {
     t: f64,
     x: Vec<f64>,
@@ -195,23 +199,46 @@ fn run_loop(o: &SimulateOpts<'_>, sys: &ControlAffine, h: &Expr) -> Result<Strin
         Err(e) => {
             use brunovsky_control::ControlError as C;
             use brunovsky_ode::OdeError as O;
-            let t_fail = match &e {
-                C::Ode(O::StepSizeTooSmall { t, .. } | O::NonFinite { t } | O::MaxSteps { t, .. }) => *t,
-                C::NonFiniteSimulation { t, .. } => *t,
-                _ => return Err(e.into()),
+            // The rerun up to the failure: its own last step is shortened to land on its end
+            // time, so near a finite escape it may itself fail a few ulps earlier. Then it ends
+            // before its own failure, backing off twice as far each time; the trajectory ends
+            // at `t_stop`, the last time the integration reached.
+            let fail_time = |e: &brunovsky_control::ControlError| match e {
+                C::Ode(O::StepSizeTooSmall { t, .. } | O::NonFinite { t } | O::MaxSteps { t, .. }) => {
+                    Some(*t)
+                }
+                C::NonFiniteSimulation { t, .. } => Some(*t),
+                _ => None,
             };
-            let mut kept: Vec<f64> = times.iter().copied().filter(|&s| s < t_fail).collect();
-            if kept.last().is_some_and(|&l| l < t_fail) && t_fail > times[0] {
-                kept.push(t_fail);
-            }
-            let rerun = if kept.len() >= 2 {
-                with_solver!(o.solver, |s| compare_with_linear_model_dyn(
+            let Some(t_fail) = fail_time(&e) else {
+                return Err(e.into());
+            };
+            let mut t_stop = t_fail;
+            let mut rerun = None;
+            for attempt in 0..RERUN_ATTEMPTS {
+                let mut kept: Vec<f64> = times.iter().copied().filter(|&s| s < t_stop).collect();
+                if kept.last().is_some_and(|&l| l < t_stop) && t_stop > times[0] {
+                    kept.push(t_stop);
+                }
+                if kept.len() < 2 {
+                    break;
+                }
+                match with_solver!(o.solver, |s| compare_with_linear_model_dyn(
                     sys, &ctrl, None, &x0, &kept, &s
-                ))
-                .ok()
-            } else {
-                None
-            };
+                )) {
+                    Ok(c) => {
+                        rerun = Some(c);
+                        break;
+                    }
+                    Err(e2) => match fail_time(&e2) {
+                        Some(t2) if t2 < t_stop => {
+                            let gap = (t_stop - t2).max(f64::EPSILON * t2.abs());
+                            t_stop = t2 - gap * f64::from(1u32 << attempt);
+                        }
+                        _ => break,
+                    },
+                }
+            }
             let x_stop: Vec<f64> = match &rerun {
                 Some(c) => {
                     c.x.last()
@@ -232,19 +259,19 @@ fn run_loop(o: &SimulateOpts<'_>, sys: &ControlAffine, h: &Expr) -> Result<Strin
             };
             let cause = if near {
                 format!(
-                    "the trajectory reached the singular set of beta = 1/(L_g L_f^(n-1) h), L_g L_f^(n-1) h = {} = {} at x = {:?}, t = {t_fail}: the control grows without bound there ({e})",
+                    "the trajectory reached the singular set of beta = 1/(L_g L_f^(n-1) h), L_g L_f^(n-1) h = {} = {} at x = {:?}, t = {t_stop}: the control grows without bound there ({e})",
                     lin.lg_lf,
                     lead.map_or("not finite".to_string(), |l| format!("{l:e}")),
                     x_stop
                 )
             } else {
-                format!("the integration failed at t = {t_fail}, x = {x_stop:?}: {e}")
+                format!("the integration failed at t = {t_stop}, x = {x_stop:?}: {e}")
             };
             match rerun {
                 Some(c) => (
                     c,
                     Some(Stop {
-                        t: t_fail,
+                        t: t_stop,
                         x: x_stop,
                         lead,
                         cause,
