@@ -3,8 +3,8 @@
 //! law_program`) printed as C / Rust, so compiled with IEEE semantics (`-std=c99`, no
 //! `-ffast-math`; rustc never contracts) it computes `control(x)`; checked at seeded states to
 //! $10^{-12}(1 + |u|)$ (the bound of the unfolded code's test) and, since the operations are the
-//! same, bit for bit on this host (`sin`/`cos` of the C file and Rust's `sin_cos` are the same
-//! libm). The Rust file builds as a `#![no_std]` rlib with `-D warnings`, the C file with
+//! same, bit for bit at every state where the platform libm (the C file's `sin`/`cos`, Rust's
+//! `sin_cos`) and the library's `brunovsky_sym::math` give the same bits. The Rust file builds as a `#![no_std]` rlib with `-D warnings`, the C file with
 //! `-Wall -Werror`, and neither defines the parameter constants or `K`.
 
 use std::io::Write;
@@ -13,8 +13,8 @@ use std::process::{Command, Stdio};
 
 use brunovsky_control::{CodegenOptions, FeedbackLinearizingController, Placement, generate_folded};
 use brunovsky_plants::FlexibleJoint;
-use brunovsky_sym::Lang;
 use brunovsky_sym::zero::SplitMix64;
+use brunovsky_sym::{Lang, math};
 use nalgebra::Vector4;
 
 fn dir(tag: &str) -> PathBuf {
@@ -114,13 +114,36 @@ fn folded_c_and_rust_compute_the_controllers_u() {
                 "{what}: state {i}: {a} vs {b}"
             );
         }
-        let same = want
-            .iter()
-            .zip(&got)
-            .filter(|(a, b)| a.to_bits() == b.to_bits())
-            .count();
-        eprintln!("{what}: {same}/{} bit-identical to control(x)", want.len());
-        assert_eq!(same, want.len(), "{what}: the same operations give the same bits");
+        // Bit for bit where both sides' sine and cosine agree: the library's are
+        // `brunovsky_sym::math` (musl's), the compiled files' the platform libm's (the C file's
+        // math.h, the Rust driver's `f64::sin_cos`), which differ in the last bit for a few per
+        // cent of arguments. The flexible joint's u takes sin and cos of states only, so a state
+        // whose every entry gets the same bits from both libms has the same operations on the
+        // same values.
+        let mut compared = 0;
+        for (i, ((a, b), x)) in want.iter().zip(&got).zip(&xs).enumerate() {
+            let libms_agree = x.iter().all(|&v| {
+                let (s, c) = math::sin_cos(v);
+                let (s_std, c_std) = v.sin_cos();
+                s.to_bits() == s_std.to_bits() && c.to_bits() == c_std.to_bits()
+            });
+            if libms_agree {
+                compared += 1;
+                assert_eq!(
+                    a.to_bits(),
+                    b.to_bits(),
+                    "{what}: state {i} ({x:?}): the same operations give the same bits"
+                );
+            }
+        }
+        eprintln!(
+            "{what}: {compared}/{} states bit-identical to control(x) (the others: libms differ)",
+            want.len()
+        );
+        assert!(
+            2 * compared >= want.len(),
+            "{what}: only {compared} states compared bit for bit"
+        );
     };
 
     // Rust: a no_std rlib and a std driver

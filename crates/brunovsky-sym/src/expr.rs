@@ -135,8 +135,8 @@ impl Func {
     /// `f(x)` in `f64`.
     pub fn apply_f64(self, x: f64) -> f64 {
         match self {
-            Func::Sin => x.sin(),
-            Func::Cos => x.cos(),
+            Func::Sin => crate::math::sin(x),
+            Func::Cos => crate::math::cos(x),
             Func::Tan => x.tan(),
             Func::Exp => x.exp(),
             Func::Ln => x.ln(),

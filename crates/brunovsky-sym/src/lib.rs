@@ -28,6 +28,7 @@ pub mod error;
 pub mod expr;
 pub mod interval;
 mod letbind;
+pub mod math;
 pub mod modular;
 mod newton;
 mod ops;

@@ -5,7 +5,7 @@
 
 use std::collections::HashMap;
 
-use brunovsky_sym::{Expr, Symbol, compile, parse};
+use brunovsky_sym::{Expr, Symbol, compile, math, parse};
 
 fn args() -> Vec<f64> {
     let mut v = vec![
@@ -52,7 +52,8 @@ fn sin_and_cos_of_one_argument_become_one_op() {
             } else {
                 (out[1], out[0])
             };
-            assert!(same(s, a.sin()) && same(co, a.cos()), "{a}: {s} {co}");
+            // the crate's sine and cosine (`brunovsky_sym::math`), which `Expr` evaluation uses too
+            assert!(same(s, math::sin(a)) && same(co, math::cos(a)), "{a}: {s} {co}");
         }
     }
 }

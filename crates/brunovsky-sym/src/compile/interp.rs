@@ -9,7 +9,7 @@ use super::{Compiled, Op};
 /// on its own it does (measured with callgrind: one `__sincos` instead of `__sin` + `__cos`).
 #[inline(never)]
 pub(super) fn sin_cos(x: f64) -> (f64, f64) {
-    x.sin_cos()
+    crate::math::sin_cos(x)
 }
 
 impl Compiled {
@@ -30,8 +30,8 @@ impl Compiled {
                 Op::Neg { dst, a } => w[dst as usize] = -w[a as usize],
                 Op::Sqrt { dst, a } => w[dst as usize] = w[a as usize].sqrt(),
                 Op::Powf { dst, a, e } => w[dst as usize] = w[a as usize].powf(e),
-                Op::Sin { dst, a } => w[dst as usize] = w[a as usize].sin(),
-                Op::Cos { dst, a } => w[dst as usize] = w[a as usize].cos(),
+                Op::Sin { dst, a } => w[dst as usize] = crate::math::sin(w[a as usize]),
+                Op::Cos { dst, a } => w[dst as usize] = crate::math::cos(w[a as usize]),
                 Op::SinCos { s, c, a } => {
                     let (sv, cv) = sin_cos(w[a as usize]);
                     w[s as usize] = sv;

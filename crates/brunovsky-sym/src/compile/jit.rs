@@ -4,9 +4,10 @@
 //! `fabs`, `sqrt`, constants) in the same order with the same operands, so no rounding differs
 //! from the interpreter: Cranelift neither reassociates floating-point arithmetic nor contracts
 //! `a + c*b` into a fused multiply-add. `sin`, `cos`, `tan`, `exp`, `ln`, `powf` and `sin_cos`
-//! are calls to `extern "C"` shims around the very Rust `f64` methods the interpreter calls
-//! (registered with [`JITBuilder::symbol`]), so they return the same bits. The result equals the
-//! interpreter's bit for bit (tested in `tests/native.rs`).
+//! are calls to `extern "C"` shims around the very functions the interpreter calls
+//! ([`crate::math`] for `sin`, `cos` and `sin_cos`, the standard library's `f64` methods for the
+//! others; registered with [`JITBuilder::symbol`]), so they return the same bits. The result
+//! equals the interpreter's bit for bit (tested in `tests/native.rs`).
 //!
 //! Registers become SSA values; Cranelift's register allocator keeps them in machine registers
 //! or spills them to its own stack frame. A large program is split into functions ("chunks") of at
@@ -72,10 +73,10 @@ pub const CHUNK_OPS: usize = 2000;
 type ChunkFn = unsafe extern "C" fn(*const f64, *mut f64, *mut f64);
 
 extern "C" fn shim_sin(x: f64) -> f64 {
-    x.sin()
+    crate::math::sin(x)
 }
 extern "C" fn shim_cos(x: f64) -> f64 {
-    x.cos()
+    crate::math::cos(x)
 }
 extern "C" fn shim_tan(x: f64) -> f64 {
     x.tan()
@@ -89,11 +90,11 @@ extern "C" fn shim_ln(x: f64) -> f64 {
 extern "C" fn shim_powf(x: f64, e: f64) -> f64 {
     x.powf(e)
 }
-/// `(out[0], out[1]) = x.sin_cos()` (safety argument 3): on its own, like the interpreter's
+/// `(out[0], out[1]) = math::sin_cos(x)` (safety argument 3): on its own, like the interpreter's
 /// out-of-line `sin_cos`, so both become the same single libm `sincos` call (same bits; no second
 /// call layer in the generated code's path).
 extern "C" fn shim_sin_cos(x: f64, out: *mut f64) {
-    let (s, c) = x.sin_cos();
+    let (s, c) = crate::math::sin_cos(x);
     // SAFETY: `out` points to the 16-byte, 8-aligned stack slot of the caller (argument 3).
     unsafe {
         out.write(s);

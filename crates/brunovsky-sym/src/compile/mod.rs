@@ -398,7 +398,7 @@ pub enum Backend {
 /// let mut s = vec![0.0; fast.scratch_len()];
 /// let mut y = [0.0];
 /// fast.eval(&[2.0], &mut s, &mut y);
-/// assert_eq!(y[0], 8.0 - 2.0f64.cos());
+/// assert_eq!(y[0], 8.0 - brunovsky_sym::math::cos(2.0));
 /// ```
 #[derive(Clone, Debug)]
 pub struct FastProgram {
