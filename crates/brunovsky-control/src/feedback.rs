@@ -550,6 +550,10 @@ impl<const N: usize> Rhs<N> for FusedLinearizedLoop<N> {
         self.prog.eval(x.as_slice(), &mut self.ws, out.as_mut_slice());
         out
     }
+
+    fn eval_into(&mut self, _t: f64, x: &SVector<f64, N>, dy: &mut SVector<f64, N>) {
+        self.prog.eval(x.as_slice(), &mut self.ws, dy.as_mut_slice());
+    }
 }
 
 /// The closed loop $\dot x = f(x) + g(x)\,u(t, x)$ with the feedback-linearizing
@@ -737,9 +741,12 @@ impl<'a, const N: usize> LinearizedLoop<'a, N> {
     }
 }
 
-impl<const N: usize> Rhs<N> for LinearizedLoop<'_, N> {
+impl<const N: usize> LinearizedLoop<'_, N> {
+    /// $\dot x = f(x) + g(x)\,u(x, w)$ into `out`, `w` from the reference at `t` (0 when
+    /// regulating): the arguments $(x, w)$ go to the loop's own buffer, and the fused program
+    /// writes straight into `out`.
     #[inline]
-    fn eval(&mut self, t: f64, x: &SVector<f64, N>) -> SVector<f64, N> {
+    fn eval_in_place(&mut self, t: f64, x: &SVector<f64, N>, out: &mut SVector<f64, N>) {
         let w = match self.reference {
             None => 0.0,
             Some(r) => {
@@ -747,19 +754,25 @@ impl<const N: usize> Rhs<N> for LinearizedLoop<'_, N> {
                 ydn - self.ctrl.k.dot(&yd)
             }
         };
+        // `args` has N + 1 entries since `new`: one bounds check, no zeroing
+        let args = &mut self.args[..=N];
+        args[..N].copy_from_slice(x.as_slice());
+        args[N] = w;
+        self.prog.eval(args, &mut self.scratch, out.as_mut_slice());
+    }
+}
+
+impl<const N: usize> Rhs<N> for LinearizedLoop<'_, N> {
+    #[inline]
+    fn eval(&mut self, t: f64, x: &SVector<f64, N>) -> SVector<f64, N> {
         let mut out = SVector::<f64, N>::zeros();
-        if N < LAW_ARGS_ON_STACK {
-            // the arguments (x, w) on the stack (no bounds checks of the Vec)
-            let mut args = [0.0; LAW_ARGS_ON_STACK];
-            args[..N].copy_from_slice(x.as_slice());
-            args[N] = w;
-            self.prog.eval(&args[..=N], &mut self.scratch, out.as_mut_slice());
-        } else {
-            self.args[..N].copy_from_slice(x.as_slice());
-            self.args[N] = w;
-            self.prog.eval(&self.args, &mut self.scratch, out.as_mut_slice());
-        }
+        self.eval_in_place(t, x, &mut out);
         out
+    }
+
+    #[inline]
+    fn eval_into(&mut self, t: f64, x: &SVector<f64, N>, dy: &mut SVector<f64, N>) {
+        self.eval_in_place(t, x, dy);
     }
 }
 

@@ -363,6 +363,12 @@ impl<'a, const N: usize, const R: usize> IoLoop<'a, N, R> {
 
 impl<const N: usize, const R: usize> Rhs<N> for IoLoop<'_, N, R> {
     fn eval(&mut self, t: f64, x: &SVector<f64, N>) -> SVector<f64, N> {
+        let mut out = SVector::<f64, N>::zeros();
+        self.eval_into(t, x, &mut out);
+        out
+    }
+
+    fn eval_into(&mut self, t: f64, x: &SVector<f64, N>, dy: &mut SVector<f64, N>) {
         self.args[..N].copy_from_slice(x.as_slice());
         self.args[N] = match self.reference {
             None => 0.0,
@@ -371,9 +377,7 @@ impl<const N: usize, const R: usize> Rhs<N> for IoLoop<'_, N, R> {
                 ydr - self.ctrl.k.dot(&yd)
             }
         };
-        let mut out = SVector::<f64, N>::zeros();
-        self.prog.eval(&self.args, &mut self.scratch, out.as_mut_slice());
-        out
+        self.prog.eval(&self.args, &mut self.scratch, dy.as_mut_slice());
     }
 }
 

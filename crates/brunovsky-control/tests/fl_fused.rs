@@ -199,3 +199,57 @@ fn fused_loop_matches_generic_loop_and_does_not_allocate() {
         assert!(rel(&want, &tracking.eval(t, &x)) > 1e-9);
     }
 }
+
+#[test]
+fn in_place_evaluation_is_the_returned_value_bit_for_bit() {
+    // The integrators call `Rhs::eval_into`, which the loops implement in place; it must be
+    // `eval` exactly, and a solve through it the solve of a closure around `eval`.
+    let sys = FlexibleJoint::default().control_affine();
+    let poles = [-1.0, -2.0, -3.0, -4.0];
+    let ctrl = FeedbackLinearizingController::<4>::with_poles(&sys, &sys.outputs()[0], &poles).unwrap();
+    let yd = SineOutput {
+        offset: 0.2,
+        amplitude: 0.5,
+        omega: 1.5,
+        phase: 0.3,
+    };
+    let mut regulating = LinearizedLoop::new(&sys, &ctrl, None).unwrap();
+    let mut tracking = LinearizedLoop::new(&sys, &ctrl, Some(&yd)).unwrap();
+    let mut fused = FusedLinearizedLoop::<4>::with_poles(&sys, &sys.outputs()[0], &poles).unwrap();
+    let bits = |v: &Vector4<f64>| v.map(f64::to_bits);
+    let mut r = brunovsky_sym::zero::SplitMix64::new(0x15_0c02);
+    let mut dy = Vector4::repeat(f64::NAN);
+    for _ in 0..200 {
+        let x = Vector4::from_fn(|_, _| r.uniform(-2.0, 2.0));
+        let t = r.uniform(0.0, 10.0);
+        let loops: [&mut dyn Rhs<4>; 3] = [&mut regulating, &mut tracking, &mut fused];
+        for (i, lp) in loops.into_iter().enumerate() {
+            let want = lp.eval(t, &x);
+            dy.fill(f64::NAN);
+            lp.eval_into(t, &x, &mut dy);
+            assert_eq!(bits(&dy), bits(&want), "loop {i} at t = {t}, x = {x:?}");
+        }
+    }
+    let x0 = Vector4::new(PI / 6.0, PI / 3.0, 1.0, 2.0);
+    let dp5 = DormandPrince45::new(1e-9, 1e-12);
+    let in_place = dp5.solve(&mut tracking, 0.0, &x0, 10.0).unwrap();
+    let mut returned = LinearizedLoop::new(&sys, &ctrl, Some(&yd)).unwrap();
+    let mut by_value = |t: f64, x: &Vector4<f64>| returned.eval(t, x);
+    let copied = dp5.solve(&mut by_value, 0.0, &x0, 10.0).unwrap();
+    assert_eq!(in_place.t.len(), copied.t.len());
+    for ((t, a), b) in in_place.t.iter().zip(&in_place.y).zip(&copied.y) {
+        assert_eq!(bits(a), bits(b), "t = {t}");
+    }
+
+    // and no allocation per in-place call
+    let before = ALLOCS.with(Cell::get);
+    let mut x = x0;
+    for i in 0..1000 {
+        regulating.eval_into(i as f64 * 1e-3, &x, &mut dy);
+        x += dy * 1e-6;
+        tracking.eval_into(i as f64 * 1e-3, &x, &mut dy);
+    }
+    let after = ALLOCS.with(Cell::get);
+    assert!(x.iter().all(|v| v.is_finite()));
+    assert_eq!(after - before, 0, "{} allocations in 2000 calls", after - before);
+}

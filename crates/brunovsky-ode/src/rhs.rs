@@ -32,6 +32,15 @@ pub trait Rhs<const N: usize> {
     /// Evaluate $f(t, y)$.
     fn eval(&mut self, t: f64, y: &SVector<f64, N>) -> SVector<f64, N>;
 
+    /// Write $f(t, y)$ into `dy`, every entry. The integrators call this (`dy` is one of their
+    /// stage vectors); the default is `*dy = self.eval(t, y)`. Override it where the value can be
+    /// written in place, to save the copy of the returned vector; it must equal `eval` bit for
+    /// bit.
+    #[inline]
+    fn eval_into(&mut self, t: f64, y: &SVector<f64, N>, dy: &mut SVector<f64, N>) {
+        *dy = self.eval(t, y);
+    }
+
     /// Called at `t0` and at each breakpoint `t` with the state `y` there,
     /// before the integration of the next interval starts. Default: nothing.
     fn sample(&mut self, t: f64, y: &SVector<f64, N>) {
@@ -110,7 +119,7 @@ pub(crate) struct FixedField<'r, R: ?Sized>(pub(crate) &'r mut R);
 impl<const N: usize, R: Rhs<N> + ?Sized> Field<Const<N>> for FixedField<'_, R> {
     #[inline(always)]
     fn eval_into(&mut self, t: f64, y: &SVector<f64, N>, dy: &mut SVector<f64, N>) {
-        *dy = self.0.eval(t, y);
+        self.0.eval_into(t, y, dy);
     }
 
     #[inline]
