@@ -25,7 +25,9 @@ use std::collections::BTreeMap;
 use brunovsky_sym::modular::{ModularRank, modular_ranks};
 use brunovsky_sym::{Expr, Symbol};
 
-use crate::lie::{BracketTable, SIMPLIFIED_MINORS_UP_TO, determinant, submatrix, subsets};
+use crate::lie::{
+    BracketTable, SIMPLIFIED_MINORS_UP_TO, determinant, minor_count, submatrix, subset_count, subsets,
+};
 use crate::numeric::{
     NumFn, PointRank, RankInfo, RankTolerance, equilibration_scales, numeric_rank, numeric_rank_scaled,
 };
@@ -424,12 +426,12 @@ impl Distribution {
                     b.in_span = Some(z);
                     continue;
                 }
-                let rows_sets = subsets(n, r + 1);
-                let col_sets = subsets(k, r);
-                if rows_sets.len() * col_sets.len() > MINOR_COUNT_BUDGET {
+                if subset_count(n, r + 1).saturating_mul(subset_count(k, r)) > MINOR_COUNT_BUDGET {
                     exact_decided = false;
                     break;
                 }
+                let rows_sets = subsets(n, r + 1);
+                let col_sets = subsets(k, r);
                 let mut verdict: Option<ZeroCheck> = None;
                 'minors: for rs in &rows_sets {
                     for cs in &col_sets {
@@ -607,15 +609,15 @@ pub(crate) fn symbolic_rank_with(
     let nc = rows.first().map_or(0, |r| r.len());
     let mut method = Method::Exact;
     for s in (1..=nr.min(nc)).rev() {
-        let rs = subsets(nr, s);
-        let cs = subsets(nc, s);
-        if rs.len() * cs.len() > MINOR_COUNT_BUDGET {
+        if minor_count(nr, nc, s) > MINOR_COUNT_BUDGET {
             return SymbolicRank {
                 rank: None,
                 witness: None,
                 method,
             };
         }
+        let rs = subsets(nr, s);
+        let cs = subsets(nc, s);
         for r in &rs {
             for c in &cs {
                 let m = determinant(&submatrix(rows, r, c));

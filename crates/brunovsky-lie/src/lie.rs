@@ -362,6 +362,31 @@ pub(crate) fn submatrix(rows: &[Vec<Expr>], r: &[usize], c: &[usize]) -> Vec<Vec
         .collect()
 }
 
+/// The number of `k`-subsets of `0..n`, $\binom{n}{k}$, saturating at `usize::MAX`: what
+/// [`subsets`] would build, counted first so that a budget is checked before a combinatorial
+/// list is materialized ($\binom{48}{12} \approx 7 \cdot 10^{10}$ for the 12 x 48
+/// controllability matrix of a 12-state, 4-input system).
+pub(crate) fn subset_count(n: usize, k: usize) -> usize {
+    if k > n {
+        return 0;
+    }
+    let k = k.min(n - k);
+    let mut c: u128 = 1;
+    for i in 0..k {
+        // c * (n - i) / (i + 1) is exact at every step (a binomial coefficient)
+        c = c * (n - i) as u128 / (i + 1) as u128;
+        if c > usize::MAX as u128 {
+            return usize::MAX;
+        }
+    }
+    c as usize
+}
+
+/// The number of `s x s` minors of an `nr x nc` matrix, saturating.
+pub(crate) fn minor_count(nr: usize, nc: usize, s: usize) -> usize {
+    subset_count(nr, s).saturating_mul(subset_count(nc, s))
+}
+
 /// All `k`-subsets of `0..n` in lexicographic order.
 pub(crate) fn subsets(n: usize, k: usize) -> Vec<Vec<usize>> {
     let mut out = vec![];
@@ -393,6 +418,15 @@ mod tests {
         assert_eq!(subsets(4, 2).len(), 6);
         assert_eq!(subsets(4, 0), vec![Vec::<usize>::new()]);
         assert_eq!(subsets(3, 3), vec![vec![0, 1, 2]]);
+        for n in 0..12 {
+            for k in 0..=n + 1 {
+                assert_eq!(subset_count(n, k), subsets(n, k).len(), "C({n}, {k})");
+            }
+        }
+        assert_eq!(subset_count(48, 12), 69_668_534_468);
+        assert_eq!(subset_count(200, 100), usize::MAX);
+        assert_eq!(minor_count(12, 48, 12), 69_668_534_468);
+        assert_eq!(minor_count(9, 27, 9), 4_686_825);
     }
 
     #[test]

@@ -480,16 +480,16 @@ fn state_free_minor(
     states: &[brunovsky_sym::Symbol],
     values: &std::collections::HashMap<brunovsky_sym::Symbol, brunovsky_sym::Expr>,
 ) -> bool {
-    use crate::lie::{determinant, submatrix, subsets};
+    use crate::lie::{determinant, minor_count, submatrix, subsets};
     if r == 0 {
         return true;
     }
     let nr = rows.len();
     let nc = rows.first().map_or(0, |x| x.len());
-    let (rs, cs) = (subsets(nr, r), subsets(nc, r));
-    if rs.len() * cs.len() > crate::distribution::MINOR_COUNT_BUDGET {
+    if minor_count(nr, nc, r) > crate::distribution::MINOR_COUNT_BUDGET {
         return false;
     }
+    let (rs, cs) = (subsets(nr, r), subsets(nc, r));
     for a in &rs {
         for b in &cs {
             let m = determinant(&submatrix(rows, a, b));
