@@ -2,13 +2,19 @@
 //! $M(x) = [g, \mathrm{ad}_f g, \dots, \mathrm{ad}_f^{n-1} g]$, its determinant
 //! and the singular set $\{x : \det M(x) = 0\}$.
 //!
-//! For several inputs the columns are $\mathrm{ad}_f^k g_j$, $k = 0..n-1$,
-//! $j = 1..m$ (grouped by `k`), and the matrix is $n \times nm$ (no determinant).
+//! For several inputs the columns are $\mathrm{ad}_f^k g_j$, $j = 1..m$, grouped by `k`, and the
+//! matrix $[\mathrm{ad}_f^k g_j]_{k < n}$ is $n \times nm$ (no determinant). Its columns are formed
+//! only as far as its rank needs: $k = 0, 1, \dots, K$ with $K$ the first order at which the
+//! columns reach rank $n$ generically and at every sample point (further columns cannot raise a
+//! rank that is already $n$), or $K = n - 1$ (the whole matrix) when they do not. The fields
+//! $\mathrm{ad}_f^k g$ grow quickly with $k$: a 12-state, 4-input system reaches rank 12 at
+//! $K = 2$, and forming all of $k \le 11$ took 30 s of its analysis.
 
 use brunovsky_sym::Expr;
 
 use crate::distribution::{Distribution, RegionRank, columns_to_rows};
-use crate::lie::{ad_chain, determinant};
+use crate::lie::{BracketTable, ad_chain, determinant, tidy};
+use crate::mimo::generic_ranks_with_witness;
 use crate::numeric::RankTolerance;
 use crate::region::Region;
 use crate::system::{ControlAffine, zero_check_bound};
@@ -17,9 +23,14 @@ use crate::{LieError, Method, ZeroCheck};
 /// The controllability matrix and what it implies over a region.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ControllabilityReport {
-    /// The columns $\mathrm{ad}_f^k g_j$ ($k = 0..n-1$; for each `k` all inputs `j`).
+    /// The columns $\mathrm{ad}_f^k g_j$ ($k = 0..=$ [`Self::k_max`]; for each `k` all inputs
+    /// `j`).
     pub columns: Vec<Vec<Expr>>,
-    /// The matrix $M$ as rows ($n \times nm$).
+    /// The largest order `k` among the columns: $n - 1$ for one input; for several, the first
+    /// order at which the columns have rank $n$ generically and at every sample point (the
+    /// rank of the whole $[\mathrm{ad}_f^k g_j]_{k < n}$, which cannot exceed $n$), else $n - 1$.
+    pub k_max: usize,
+    /// The matrix $M$ as rows ($n \times m (k_{max} + 1)$).
     pub matrix: Vec<Vec<Expr>>,
     /// $\det M$ when $M$ is square (single input), simplified.
     pub det: Option<Expr>,
@@ -76,20 +87,14 @@ pub fn controllability(
     tol.validate()?;
     let n = sys.n();
     let m = sys.m();
-    let chains: Vec<Vec<Vec<Expr>>> = sys
-        .g
-        .iter()
-        .map(|gj| ad_chain(&sys.f, gj, n.saturating_sub(1), &sys.states))
-        .collect();
-    let mut columns = vec![];
-    for k in 0..n {
-        for chain in &chains {
-            columns.push(chain[k].clone());
-        }
-    }
+    let (columns, k_max, region_rank) = if m == 1 {
+        let columns = ad_chain(&sys.f, &sys.g[0], n.saturating_sub(1), &sys.states);
+        let region_rank = Distribution::new(sys, columns.clone())?.region_rank(region, tol)?;
+        (columns, n.saturating_sub(1), region_rank)
+    } else {
+        grown_columns(sys, region, tol)?
+    };
     let matrix = columns_to_rows(&columns, n);
-    let dist = Distribution::new(sys, columns.clone())?;
-    let region_rank = dist.region_rank(region, tol)?;
     let values = sys.bound_values();
     let mut det_bound = None;
     let mut det_zero_for_values = false;
@@ -116,6 +121,7 @@ pub fn controllability(
     };
     Ok(ControllabilityReport {
         columns,
+        k_max,
         matrix,
         det,
         det_zero,
@@ -126,4 +132,47 @@ pub fn controllability(
         method,
         region: region_rank,
     })
+}
+
+/// The columns $\mathrm{ad}_f^k g_j$, $k = 0..=K$, of a multi-input system, with $K$ grown until
+/// their rank is $n$ generically (the randomized modular rank, or the minors) and on the whole
+/// sample (no deficient or undefined point), or $K = n - 1$; and the region rank of those
+/// columns (the whole matrix's: rank $n$ of a subset of its columns is its rank).
+fn grown_columns(
+    sys: &ControlAffine,
+    region: &Region,
+    tol: RankTolerance,
+) -> Result<(Vec<Vec<Expr>>, usize, RegionRank), LieError> {
+    let n = sys.n();
+    let mut table = BracketTable::new(vec![sys.f.clone()], sys.states.clone());
+    let mut last: Vec<usize> = sys
+        .g
+        .iter()
+        .map(|gj| table.push(gj.iter().cloned().map(tidy).collect()))
+        .collect();
+    let mut columns: Vec<Vec<Expr>> = last.iter().map(|&i| table.field(i).to_vec()).collect();
+    let mut k = 0;
+    loop {
+        let last_order = k + 1 >= n;
+        let generic_full = last_order
+            || generic_ranks_with_witness(&[columns_to_rows(&columns, n)])
+                .pop()
+                .flatten()
+                .is_some_and(|(r, _, _)| r >= n);
+        if generic_full {
+            let region_rank = Distribution::new(sys, columns.clone())?.region_rank(region, tol)?;
+            let everywhere = region_rank.generic_rank >= n
+                && region_rank.deficient_count == 0
+                && region_rank.undefined_count == 0;
+            if last_order || everywhere {
+                return Ok((columns, k, region_rank));
+            }
+        }
+        k += 1;
+        for idx in last.iter_mut() {
+            let next = table.bracket(0, *idx);
+            *idx = table.push(next);
+            columns.push(table.field(*idx).to_vec());
+        }
+    }
 }

@@ -134,3 +134,120 @@ fn accessibility_rank_below_n_when_a_state_is_unreachable() {
     assert_eq!(a.rank.generic_rank, 1);
     assert!(!a.truncated);
 }
+
+/// `m` strict-feedback trig chains of length `k`, each coupled to the next through its first
+/// state (`x_c,1' = x_c,2 + sin(x_c,1) cos(x_(c+1),1)/10`, ..., `x_c,k' = sin(x_c,k)
+/// cos(x_c,k-1)/10 + u_c`): `m k` states, `m` inputs, controllability indices all `k`.
+fn coupled_trig_chains(m: usize, k: usize) -> ControlAffine {
+    let name = |c: usize, i: usize| format!("x{}_{}", c + 1, i + 1);
+    let mut f = vec![];
+    let mut g = vec![vec![Expr::zero(); m * k]; m];
+    for c in 0..m {
+        for i in 0..k {
+            let prev = if i > 0 {
+                s(&name(c, i - 1))
+            } else {
+                s(&name((c + 1) % m, 0))
+            };
+            let mut e = s(&name(c, i)).sin() * prev.cos() / Expr::int(10);
+            if i + 1 < k {
+                e = s(&name(c, i + 1)) + e;
+            }
+            f.push(e);
+        }
+        g[c][c * k + k - 1] = Expr::one();
+    }
+    let states: Vec<Symbol> = (0..m)
+        .flat_map(|c| (0..k).map(move |i| Symbol::new(&name(c, i))))
+        .collect();
+    let inputs: Vec<Symbol> = (0..m).map(|c| Symbol::new(&format!("u{}", c + 1))).collect();
+    ControlAffine::new(
+        "coupled trig chains",
+        states,
+        inputs,
+        f,
+        g,
+        vec![],
+        BTreeMap::new(),
+    )
+    .unwrap()
+}
+
+#[test]
+fn controllability_matrix_columns_stop_where_the_rank_is_n() {
+    let tol = RankTolerance::default();
+    // 12 states, 4 inputs: rank 12 with k <= 2 (indices 3, 3, 3, 3). The whole 12 x 48 matrix
+    // [ad_f^k g_j, k < 12] took 33 s and 1 GB (24 GB and an abort before the minor count was
+    // checked before the subsets were listed); its columns up to k = 2 decide it.
+    let sys = coupled_trig_chains(4, 3);
+    let region = Region::cube(12, -1.0, 1.0).unwrap();
+    let c = controllability(&sys, &region, tol).unwrap();
+    assert_eq!(c.k_max, 2);
+    assert_eq!(c.columns.len(), 12);
+    assert_eq!(c.matrix[0].len(), 12);
+    assert!(c.full_rank);
+    assert_eq!(c.region.generic_rank, 12);
+    assert_eq!(c.region.deficient_count, 0);
+
+    // the same verdict as the whole matrix where that is affordable (6 states, 2 inputs)
+    let sys = coupled_trig_chains(2, 3);
+    let region = Region::cube(6, -1.0, 1.0).unwrap();
+    let c = controllability(&sys, &region, tol).unwrap();
+    assert_eq!(c.k_max, 2);
+    let chains: Vec<Vec<Vec<Expr>>> = sys
+        .g()
+        .iter()
+        .map(|gj| brunovsky_lie::ad_chain(sys.f(), gj, 5, sys.states()))
+        .collect();
+    let whole: Vec<Vec<Expr>> = (0..6)
+        .flat_map(|k| chains.iter().map(move |ch| ch[k].clone()))
+        .collect();
+    let w = brunovsky_lie::Distribution::new(&sys, whole)
+        .unwrap()
+        .region_rank(&region, tol)
+        .unwrap();
+    assert_eq!(
+        (c.region.generic_rank, c.region.deficient_count),
+        (w.generic_rank, w.deficient_count)
+    );
+    assert_eq!((w.generic_rank, w.deficient_count), (6, 0));
+}
+
+#[test]
+fn controllability_matrix_columns_grow_past_a_point_where_the_first_ones_lose_rank() {
+    // f = (x3, 0, (x1^2 + x2^2)/2), g1 = e1, g2 = e2: [g1, g2, ad_f g1, ad_f g2] has rank 3
+    // except on x1 = x2 = 0, where ad_f^2 g1 = (x1, 0, -x3) restores it (x3 != 0)
+    let sys = ControlAffine::new(
+        "prefix deficient on a line",
+        syms(&["x1", "x2", "x3"]),
+        syms(&["u1", "u2"]),
+        vec![
+            s("x3"),
+            Expr::zero(),
+            (s("x1").powi(2) + s("x2").powi(2)) / Expr::int(2),
+        ],
+        vec![
+            vec![Expr::one(), Expr::zero(), Expr::zero()],
+            vec![Expr::zero(), Expr::one(), Expr::zero()],
+        ],
+        vec![],
+        BTreeMap::new(),
+    )
+    .unwrap();
+    let tol = RankTolerance::default();
+    // the grid of the symmetric box meets x1 = x2 = 0: k = 1 is deficient there, so k grows
+    // to n - 1 = 2 (the whole matrix), which has rank 3 where x3 != 0
+    let c = controllability(&sys, &Region::cube(3, -1.0, 1.0).unwrap(), tol).unwrap();
+    assert_eq!(c.k_max, 2);
+    assert_eq!(c.columns.len(), 6);
+    assert!(
+        c.region.deficient.iter().all(|p| p.x[2] == 0.0),
+        "{:?}",
+        c.region.deficient
+    );
+    // a box off that line: k <= 1 suffices
+    let off = Region::new(vec![(0.5, 1.0), (0.5, 1.0), (-1.0, 1.0)]).unwrap();
+    let c = controllability(&sys, &off, tol).unwrap();
+    assert_eq!(c.k_max, 1);
+    assert_eq!(c.region.deficient_count, 0);
+}
