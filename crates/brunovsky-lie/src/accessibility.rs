@@ -16,6 +16,14 @@
 //! rank 3 and the unicycle is controllable.
 //!
 //! ## How it is computed
+//! With a drift, the chains $\mathrm{ad}_f^k g_j = [f, [f, \dots, [f, g_j]]]$ (brackets of the
+//! algebra, the columns of the controllability matrix) come first: $k = 1, 2, \dots$ while
+//! their generic rank (with $f$ and the $g_j$) grows, up to $k = n - 1$. When they reach rank
+//! $n$ generically and at every sample point, they are the answer: a 12-state system with two
+//! inputs needs $\mathrm{ad}_f^5 g_j$, which the search below, breadth first, does not reach
+//! within [`MAX_FIELDS`]. Otherwise (driftless, or rank below $n$ somewhere) the search below
+//! runs from the generators as if the chains had not been formed.
+//!
 //! Brackets are formed level by level (level 1: the generators that are not
 //! identically zero; level $k+1$: $[X, Y]$ with $X$ a generator and $Y$ of level $k$),
 //! dropping brackets that are identically zero (exact zero test), up to
@@ -28,8 +36,9 @@
 
 use brunovsky_sym::Expr;
 
-use crate::distribution::{Distribution, RegionRank};
-use crate::lie::lie_bracket;
+use crate::distribution::{Distribution, RegionRank, columns_to_rows};
+use crate::lie::{BracketTable, lie_bracket, tidy};
+use crate::mimo::generic_ranks_with_witness;
 use crate::numeric::RankTolerance;
 use crate::region::Region;
 use crate::system::{ControlAffine, zero_check_bound};
@@ -115,6 +124,9 @@ pub fn accessibility(
             generators.push((format!("g{}", j + 1), g.clone()));
         }
     }
+    if !driftless && let Some(report) = chains_reach_n(sys, region, tol, &generators, method)? {
+        return Ok(report);
+    }
     let mut names: Vec<String> = generators.iter().map(|(s, _)| s.clone()).collect();
     let mut fields: Vec<Vec<Expr>> = generators.iter().map(|(_, v)| v.clone()).collect();
     let mut level: Vec<usize> = (0..fields.len()).collect();
@@ -172,4 +184,65 @@ pub fn accessibility(
         truncated: truncated && !larc,
         method,
     })
+}
+
+/// The generators (`f` first) and the chains $\mathrm{ad}_f^k g_j$, $k = 1, 2, \dots$ while
+/// their generic rank grows (up to $k = n - 1$); the report when they have rank $n$ generically
+/// and at every sample point of `region`, else `None`.
+fn chains_reach_n(
+    sys: &ControlAffine,
+    region: &Region,
+    tol: RankTolerance,
+    generators: &[(String, Vec<Expr>)],
+    method: Method,
+) -> Result<Option<AccessibilityReport>, LieError> {
+    let n = sys.n();
+    let mut names: Vec<String> = generators.iter().map(|(s, _)| s.clone()).collect();
+    let mut fields: Vec<Vec<Expr>> = generators.iter().map(|(_, v)| v.clone()).collect();
+    let mut table = BracketTable::new(vec![sys.f.clone()], sys.states.clone());
+    // (table index, name) of the last field of each input's chain
+    let mut last: Vec<(usize, String)> = generators[1..]
+        .iter()
+        .map(|(name, g)| (table.push(g.iter().cloned().map(tidy).collect()), name.clone()))
+        .collect();
+    let generic_rank = |fields: &[Vec<Expr>]| {
+        generic_ranks_with_witness(&[columns_to_rows(fields, n)])
+            .pop()
+            .flatten()
+            .map(|(r, _, _)| r)
+    };
+    let mut rank = generic_rank(&fields);
+    let mut depth = 1;
+    while rank.is_some_and(|r| r < n) && depth < n {
+        for (idx, name) in last.iter_mut() {
+            let next = table.bracket(0, *idx);
+            *idx = table.push(next);
+            *name = format!("[f,{name}]");
+            names.push(name.clone());
+            fields.push(table.field(*idx).to_vec());
+        }
+        depth += 1;
+        let grown = generic_rank(&fields);
+        if grown <= rank {
+            return Ok(None);
+        }
+        rank = grown;
+    }
+    if rank != Some(n) {
+        return Ok(None);
+    }
+    let region_rank = Distribution::new(sys, fields.clone())?.region_rank(region, tol)?;
+    if region_rank.generic_rank < n || region_rank.deficient_count > 0 || region_rank.undefined_count > 0 {
+        return Ok(None);
+    }
+    Ok(Some(AccessibilityReport {
+        names,
+        fields,
+        driftless: false,
+        larc: true,
+        rank: region_rank,
+        depth,
+        truncated: false,
+        method,
+    }))
 }

@@ -251,3 +251,33 @@ fn controllability_matrix_columns_grow_past_a_point_where_the_first_ones_lose_ra
     assert_eq!(c.k_max, 1);
     assert_eq!(c.region.deficient_count, 0);
 }
+
+#[test]
+fn accessibility_follows_the_drift_chains_to_rank_n() {
+    // 12 states, 2 inputs, indices (6, 6): the algebra reaches rank 12 only with ad_f^5 g_j,
+    // which the breadth-first search (all brackets with f and the g_j, level by level) does not
+    // reach within MAX_FIELDS = 24 (it stopped at rank 10, truncated); the chains do
+    let sys = coupled_trig_chains(2, 6);
+    let region = Region::cube(12, -1.0, 1.0).unwrap();
+    let a = accessibility(&sys, &region, RankTolerance::default()).unwrap();
+    assert!(a.larc && !a.truncated && !a.driftless, "{:?}", a.names);
+    assert_eq!(a.rank.generic_rank, 12);
+    assert_eq!(a.rank.deficient_count, 0);
+    assert_eq!(a.depth, 6);
+    assert_eq!(a.fields.len(), 3 + 2 * 5);
+    assert!(
+        a.names.iter().any(|n| n == "[f,[f,[f,[f,[f,g2]]]]]"),
+        "{:?}",
+        a.names
+    );
+    // each chain field is the bracket it is named after
+    let g1 = &sys.g()[0];
+    let ad1 = brunovsky_lie::lie_bracket(sys.f(), g1, sys.states());
+    let i = a.names.iter().position(|n| n == "[f,g1]").unwrap();
+    assert!(
+        a.fields[i]
+            .iter()
+            .zip(&ad1)
+            .all(|(p, q)| ZeroCheck::of(&(p.clone() - q.clone())).zero)
+    );
+}
