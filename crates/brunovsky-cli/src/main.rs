@@ -14,6 +14,7 @@ mod linearize;
 mod rmrc;
 mod robot;
 mod simulate;
+mod simulate_mimo;
 mod sweep;
 mod util;
 

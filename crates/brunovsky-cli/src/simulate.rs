@@ -144,18 +144,8 @@ struct Stop {
     cause: String,
 }
 
-/// The closed loop of `sys` (any number of states `n`, on the run-time path of
-/// brunovsky-ode and brunovsky-control) beside its linear model.
-fn run_loop(o: &SimulateOpts<'_>, sys: &ControlAffine, h: &Expr) -> Result<String> {
-    let n = sys.n();
-    let x0 = args::vector_n("--x0", o.x0, n)?;
-    let poles = poles("--poles", o.poles)?;
-    if poles.len() != n {
-        return Err(CliError::arg(
-            "--poles",
-            format!("expected {n} poles (one per state), got {}", poles.len()),
-        ));
-    }
+/// The output times `0, dt, ..., t_end` of `--t-end` and `--dt-out` (default `t_end/1000`).
+pub(crate) fn output_times(o: &SimulateOpts<'_>) -> Result<Vec<f64>> {
     if !(o.t_end.is_finite() && o.t_end > 0.0) {
         return Err(CliError::arg(
             "--t-end",
@@ -181,7 +171,22 @@ fn run_loop(o: &SimulateOpts<'_>, sys: &ControlAffine, h: &Expr) -> Result<Strin
     }
     let steps = steps as usize;
     // the decimals meant: t_end = 7.8 in 78 steps gives 0.1, 0.2, ..., not 0.30000000000000004
-    let times = brunovsky_ode::decimal_linspace(0.0, o.t_end, steps + 1);
+    Ok(brunovsky_ode::decimal_linspace(0.0, o.t_end, steps + 1))
+}
+
+/// The closed loop of `sys` (any number of states `n`, on the run-time path of
+/// brunovsky-ode and brunovsky-control) beside its linear model.
+fn run_loop(o: &SimulateOpts<'_>, sys: &ControlAffine, h: &Expr) -> Result<String> {
+    let n = sys.n();
+    let x0 = args::vector_n("--x0", o.x0, n)?;
+    let poles = poles("--poles", o.poles)?;
+    if poles.len() != n {
+        return Err(CliError::arg(
+            "--poles",
+            format!("expected {n} poles (one per state), got {}", poles.len()),
+        ));
+    }
+    let times = output_times(o)?;
     let lin = brunovsky_lie::FeedbackLinearization::new(sys, h)?;
     let k = brunovsky_control::chain_gains(&poles)?;
     let ctrl = DynLinearizingController::new(&lin, k.as_slice())?;
@@ -399,11 +404,7 @@ pub(crate) fn poles_json(poles: &[Complex64]) -> serde_json::Value {
 pub fn run(o: &SimulateOpts<'_>) -> Result<String> {
     let sys = load(o.system)?;
     if sys.m() != 1 {
-        return Err(CliError::Analysis(format!(
-            "`{}` has {} inputs; `simulate` runs the single-input feedback-linearized loop",
-            sys.name(),
-            sys.m()
-        )));
+        return crate::simulate_mimo::run(o, &sys);
     }
     crate::util::require_numbers(&sys, "simulation")?;
     let h = choose_output(&sys, o.output)?;

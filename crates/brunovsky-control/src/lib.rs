@@ -82,7 +82,9 @@ pub use lyapunov::{
     SearchBox, Stability, Unresolved, UnresolvedBox, certify_equilibria, classify, find_equilibria,
     linearize_at, verdict_counts,
 };
-pub use mimo::{MimoClosedLoop, MimoFeedbackLinearizing};
+pub use mimo::{
+    MimoClosedLoop, MimoFeedbackLinearizing, MimoLinearModelComparison, compare_mimo_with_linear_model,
+};
 pub use poles::{
     CONJUGATE_RTOL, CONTROLLABILITY_RTOL, Complex64, Controllability, ackermann, ackermann_static,
     ackermann_with_rtol, chain_gains, chain_gains_real, chain_gains_static, check_conjugate_symmetry,

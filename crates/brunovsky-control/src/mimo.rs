@@ -17,9 +17,9 @@
 //! A. Isidori, *Nonlinear Control Systems*, 3rd ed., Springer 1995, §5.3–5.4.
 
 use brunovsky_lie::{ControlAffine, MimoLinearization};
-use brunovsky_ode::Rhs;
+use brunovsky_ode::{Integrator, Rhs, Stats};
 use brunovsky_sym::{Compiled, Expr, Symbol, compile};
-use nalgebra::{DMatrix, SVector};
+use nalgebra::{DMatrix, DVector, SVector};
 
 use crate::error::ControlError;
 use crate::feedback::AffineDynamics;
@@ -222,6 +222,51 @@ impl MimoFeedbackLinearizing {
         self.solve(x, None, u)
     }
 
+    /// $\det A(x)$ of the decoupling matrix at `x` (Gaussian elimination with partial pivoting;
+    /// NaN when an entry of $A(x)$ is not finite).
+    ///
+    /// # Panics
+    /// When `x` does not have `n` entries.
+    #[track_caller]
+    pub fn decoupling_det(&mut self, x: &[f64]) -> f64 {
+        assert_eq!(x.len(), self.n, "x needs n entries");
+        self.evaluate(x);
+        let m = self.m;
+        let order: usize = self.r.iter().sum();
+        self.lu.copy_from_slice(&self.out[order..order + m * m]);
+        if self.lu.iter().any(|v| !v.is_finite()) {
+            return f64::NAN;
+        }
+        let mut det = 1.0;
+        for c in 0..m {
+            let p = (c..m).fold(c, |best, r| {
+                if self.lu[r * m + c].abs() > self.lu[best * m + c].abs() {
+                    r
+                } else {
+                    best
+                }
+            });
+            let pivot = self.lu[p * m + c];
+            if pivot == 0.0 {
+                return 0.0;
+            }
+            if p != c {
+                for j in 0..m {
+                    self.lu.swap(c * m + j, p * m + j);
+                }
+                det = -det;
+            }
+            det *= pivot;
+            for r in c + 1..m {
+                let f = self.lu[r * m + c] / pivot;
+                for j in c..m {
+                    self.lu[r * m + j] -= f * self.lu[c * m + j];
+                }
+            }
+        }
+        det
+    }
+
     /// Solves $A u = v - b$ with the evaluated outputs; `v = None` takes $v_i = k_i^\top z^{(i)}$.
     fn solve(&mut self, x: &[f64], v: Option<&[f64]>, u: &mut [f64]) -> Result<(), ControlError> {
         let m = self.m;
@@ -334,4 +379,158 @@ impl<const N: usize> Rhs<N> for MimoClosedLoop<N> {
         self.plant.eval(y.as_slice(), &self.u, &mut self.dx);
         SVector::from_column_slice(&self.dx)
     }
+}
+
+/// The MIMO closed loop in $x$ beside its linear model, at the same output times
+/// ([`compare_mimo_with_linear_model`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MimoLinearModelComparison {
+    /// Output times.
+    pub t: Vec<f64>,
+    /// $x(t)$ of the nonlinear closed loop.
+    pub x: Vec<DVector<f64>>,
+    /// $T(x(t))$.
+    pub z_of_x: Vec<DVector<f64>>,
+    /// The linear model $z(t)$, $\dot z = (A_c + B_c K) z$, $z(t_0) = T(x_0)$.
+    pub z_model: Vec<DVector<f64>>,
+    /// The inputs $u(t) = A(x)^{-1}(K T(x) - b(x))$ along the loop ($m$ entries each).
+    pub u: Vec<DVector<f64>>,
+    /// $\max_t \|T(x(t)) - z(t)\|_\infty$.
+    pub max_deviation: f64,
+    /// The time where it occurs.
+    pub max_deviation_at: f64,
+    /// $\max_t \|T(x(t)) - e^{(A_c + B_c K)(t - t_0)} T(x_0)\|_\infty$: against the exact
+    /// solution of the linear model (matrix exponential).
+    pub max_deviation_exact: f64,
+    /// Work of the nonlinear integration.
+    pub stats_plant: Stats,
+    /// Work of the linear integration.
+    pub stats_model: Stats,
+    /// `Some((t_a, t_b))` when $\det A$ changes sign (or is zero or not finite) between the
+    /// output times `t_a` and `t_b`: the trajectory crossed the singular set, where
+    /// $u = A^{-1}(v - b)$ is unbounded even though $g(x)\,u$ may stay finite and the integrator
+    /// step over it. The results then end at `t_a`.
+    pub singular_crossing: Option<(f64, f64)>,
+}
+
+/// Simulates $\dot x = f(x) + g(x)\,u$ under the MIMO controller `ctrl` (full-state
+/// linearization, $\sum r_i = n$) from `x0` at the output `times`, with the linear model
+/// $\dot z = (A_c + B_c K) z$ from $z(t_0) = T(x_0)$ on the same integrator: in exact arithmetic
+/// $T(x(t)) = z(t)$ (Isidori §5.4), so `max_deviation` measures the integration error and
+/// `max_deviation_exact` the distance to $e^{(A_c + B_c K) t} T(x_0)$.
+///
+/// Where $\det A(x(t))$ leaves the sign it has at $x_0$ between two output times, the results
+/// end at the earlier one and [`MimoLinearModelComparison::singular_crossing`] says where (a
+/// crossing and return between two output times, or a touch without a sign change, is not
+/// seen at the output times).
+///
+/// # Errors
+/// [`ControlError::Shape`] when $\sum r_i \ne n$, when `x0` does not have $n$ entries or when
+/// the controller's sizes differ from `sys`; [`ControlError::FieldNotEvaluable`] when $A(x_0)$ is
+/// singular or $T$, $A$, $b$ are not finite at `x0`; [`ControlError::Ode`] when the integration
+/// fails (a trajectory reaching $\det A = 0$ makes the input NaN, reported as the integrator's
+/// `NonFinite` at that time); [`ControlError::NonFiniteSimulation`].
+pub fn compare_mimo_with_linear_model<I: Integrator>(
+    sys: &ControlAffine,
+    ctrl: &mut MimoFeedbackLinearizing,
+    x0: &[f64],
+    times: &[f64],
+    integrator: &I,
+) -> Result<MimoLinearModelComparison, ControlError> {
+    let n = ctrl.n();
+    let order: usize = ctrl.chains().iter().sum();
+    if order != n || sys.n() != n || sys.m() != ctrl.m() {
+        return Err(ControlError::Shape {
+            what: "MIMO closed loop beside its linear model".into(),
+            expected: format!(
+                "full-state linearization (sum of the relative degrees = n = {}) with {} inputs",
+                sys.n(),
+                sys.m()
+            ),
+            got: format!(
+                "relative degrees {:?} over {n} states, {} inputs",
+                ctrl.chains(),
+                ctrl.m()
+            ),
+        });
+    }
+    if x0.len() != n {
+        return Err(ControlError::Shape {
+            what: "initial state x0".into(),
+            expected: format!("{n} entries"),
+            got: format!("{}", x0.len()),
+        });
+    }
+    let t0 = times.first().copied().unwrap_or(0.0);
+    // the start: T, A and b evaluable and A nonsingular, else the controller says where
+    let mut u0 = vec![0.0; ctrl.m()];
+    ctrl.control(x0, &mut u0)?;
+    let mut z0 = DVector::zeros(n);
+    ctrl.transform(x0, z0.as_mut_slice());
+    if z0.iter().any(|v| !v.is_finite()) {
+        return Err(ControlError::NonFiniteSimulation {
+            what: "T(x0)".into(),
+            t: t0,
+        });
+    }
+    let mut plant = AffineDynamics::new(sys)?;
+    let mut run = crate::sim::simulate_dyn(integrator, &mut plant, ctrl, x0, times)?;
+    // the first output time past a crossing of det A = 0
+    let det0 = ctrl.decoupling_det(x0);
+    let past = run.x.iter().position(|x| {
+        let d = ctrl.decoupling_det(x.as_slice());
+        !(d.is_finite() && d != 0.0 && (d > 0.0) == (det0 > 0.0))
+    });
+    let singular_crossing = match past {
+        Some(j) if j > 0 => {
+            let crossing = (run.t[j - 1], run.t[j]);
+            run.t.truncate(j);
+            run.x.truncate(j);
+            run.u.truncate(j);
+            Some(crossing)
+        }
+        _ => None,
+    };
+    let kept = run.t.len();
+    let a = ctrl.closed_loop_matrix();
+    let mut lin = |_t: f64, z: &DVector<f64>, dz: &mut DVector<f64>| dz.gemv(1.0, &a, z, 0.0);
+    // (at least two output times for the integrator; the extra one is dropped)
+    let mut model = integrator.solve_at_dyn(&mut lin, &times[..kept.max(2)], &z0)?;
+    model.t.truncate(kept);
+    model.y.truncate(kept);
+    let mut z_of_x = Vec::with_capacity(run.t.len());
+    let mut max_deviation = 0.0f64;
+    let mut max_deviation_at = t0;
+    let mut max_deviation_exact = 0.0f64;
+    for ((t, x), zm) in run.t.iter().zip(&run.x).zip(&model.y) {
+        let mut z = DVector::zeros(n);
+        ctrl.transform(x.as_slice(), z.as_mut_slice());
+        let d = (&z - zm).amax();
+        if !d.is_finite() {
+            return Err(ControlError::NonFiniteSimulation {
+                what: "T(x(t)) - z(t)".into(),
+                t: *t,
+            });
+        }
+        if d > max_deviation {
+            max_deviation = d;
+            max_deviation_at = *t;
+        }
+        let exact = (&a * (*t - t0)).exp() * &z0;
+        max_deviation_exact = max_deviation_exact.max((&z - exact).amax());
+        z_of_x.push(z);
+    }
+    Ok(MimoLinearModelComparison {
+        t: run.t,
+        x: run.x,
+        z_of_x,
+        z_model: model.y,
+        u: run.u,
+        max_deviation,
+        max_deviation_at,
+        max_deviation_exact,
+        stats_plant: run.stats,
+        stats_model: model.stats,
+        singular_crossing,
+    })
 }

@@ -288,3 +288,103 @@ fn control_for_inverts_the_decoupling_matrix() {
         "{u:?} vs {want}"
     );
 }
+
+/// The CLI's test system `two_chains.toml` (x1'' = sin(x3) + u1, x3'' = x1^2/10 + u2, outputs
+/// x1, x3; T = x, A = I), with u1 scaled by `gain1` (an expression in the states).
+fn two_chains(gain1: &str) -> ControlAffine {
+    let text = format!(
+        r#"
+name = "two chains"
+states = ["x1", "x2", "x3", "x4"]
+inputs = ["u1", "u2"]
+output = ["x1", "x3"]
+[dynamics]
+f = ["x2", "sin(x3)", "x4", "x1^2/10"]
+g = [["0", "{gain1}", "0", "0"], ["0", "0", "0", "1"]]
+"#
+    );
+    brunovsky_plants::parse_system(&text, "two_chains.toml").unwrap()
+}
+
+/// Chain with poles p, q (distinct) from (y, y') = (a, b): y(t).
+fn chain_solution(p: f64, q: f64, a: f64, b: f64, t: f64) -> f64 {
+    // y = c1 e^{pt} + c2 e^{qt}, c1 + c2 = a, p c1 + q c2 = b
+    let c1 = (b - q * a) / (p - q);
+    let c2 = a - c1;
+    c1 * (p * t).exp() + c2 * (q * t).exp()
+}
+
+#[test]
+fn mimo_comparison_follows_the_closed_form_of_the_decoupled_chains() {
+    let sys = two_chains("1");
+    let lin = MimoLinearization::new(&sys, sys.outputs()).unwrap();
+    let mut ctrl =
+        MimoFeedbackLinearizing::with_poles(&sys, &lin, &[vec![-1.0, -2.0], vec![-1.0, -3.0]]).unwrap();
+    let x0 = [1.0, 0.0, 0.5, 0.25];
+    let times: Vec<f64> = (0..=20).map(|i| 0.1 * f64::from(i)).collect();
+    let dp = DormandPrince45::new(1e-10, 1e-12);
+    let cmp = brunovsky_control::compare_mimo_with_linear_model(&sys, &mut ctrl, &x0, &times, &dp).unwrap();
+    assert_eq!(cmp.singular_crossing, None);
+    assert_eq!(cmp.t.len(), times.len());
+    // the loop is linear in x (T = x): each chain is its closed form; 1e-8 is ~100 x the
+    // tolerances of the run
+    for (t, x) in cmp.t.iter().zip(&cmp.x) {
+        let want = [
+            chain_solution(-1.0, -2.0, 1.0, 0.0, *t),
+            chain_solution(-1.0, -3.0, 0.5, 0.25, *t),
+        ];
+        assert!((x[0] - want[0]).abs() < 1e-8, "x1({t}) = {} vs {}", x[0], want[0]);
+        assert!((x[2] - want[1]).abs() < 1e-8, "x3({t}) = {} vs {}", x[2], want[1]);
+    }
+    assert!(cmp.max_deviation < 1e-8, "{}", cmp.max_deviation);
+    assert!(cmp.max_deviation_exact < 1e-8, "{}", cmp.max_deviation_exact);
+    // u = A^-1 (K z - b) at the start: u1 = -2 x1 - 3 x2 - sin(x3), u2 = -3 x3 - 4 x4 - x1^2/10
+    let u0 = &cmp.u[0];
+    assert!((u0[0] - (-2.0 - 0.5f64.sin())).abs() < 1e-14, "{u0}");
+    assert!((u0[1] - (-1.5 - 1.0 - 0.1)).abs() < 1e-14, "{u0}");
+}
+
+#[test]
+fn mimo_comparison_ends_before_the_trajectory_crosses_det_a_zero() {
+    // det A = x3; x3 = 1.25 e^{-3t} - 0.75 e^{-t} (poles -1, -3 from x3 = 0.5, x3' = -3)
+    // crosses zero at t* = ln(5/3)/2 = 0.2554, where u1 = (v1 - sin x3)/x3 is unbounded although
+    // x3 u1 stays finite
+    let sys = two_chains("x3");
+    let lin = MimoLinearization::new(&sys, sys.outputs()).unwrap();
+    let mut ctrl =
+        MimoFeedbackLinearizing::with_poles(&sys, &lin, &[vec![-1.0, -2.0], vec![-1.0, -3.0]]).unwrap();
+    assert_eq!(ctrl.decoupling_det(&[0.0, 0.0, -0.25, 0.0]), -0.25);
+    assert_eq!(ctrl.decoupling_det(&[0.0, 0.0, 0.0, 0.0]), 0.0);
+    let x0 = [1.0, 0.0, 0.5, -3.0];
+    let times: Vec<f64> = (0..=100).map(|i| 0.01 * f64::from(i)).collect();
+    let dp = DormandPrince45::new(1e-10, 1e-12);
+    let cmp = brunovsky_control::compare_mimo_with_linear_model(&sys, &mut ctrl, &x0, &times, &dp).unwrap();
+    let t_star = (5.0f64 / 3.0).ln() / 2.0;
+    let (ta, tb) = cmp.singular_crossing.expect("the crossing of x3 = 0 is reported");
+    assert!(ta < t_star && t_star < tb, "{ta} < {t_star} < {tb}");
+    assert!((tb - ta - 0.01).abs() < 1e-12);
+    assert_eq!(cmp.t.last(), Some(&ta));
+    assert_eq!(cmp.x.len(), cmp.t.len());
+    assert_eq!(cmp.z_model.len(), cmp.t.len());
+    assert_eq!(cmp.u.len(), cmp.t.len());
+    // a start on the singular set is an error, not a run
+    let e = brunovsky_control::compare_mimo_with_linear_model(
+        &sys,
+        &mut ctrl,
+        &[1.0, 0.0, 0.0, 0.0],
+        &times,
+        &dp,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("singular"), "{e}");
+    // and an input-output linearization (sum r_i < n) is refused
+    let io = two_chains("1");
+    let x2x4 = [Expr::symbol(&Symbol::new("x2")), Expr::symbol(&Symbol::new("x4"))];
+    let lin = MimoLinearization::new(&io, &x2x4).unwrap();
+    let mut ctrl = MimoFeedbackLinearizing::with_poles(&io, &lin, &[vec![-1.0], vec![-2.0]]).unwrap();
+    let e = brunovsky_control::compare_mimo_with_linear_model(&io, &mut ctrl, &x0, &times, &dp)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("sum of the relative degrees"), "{e}");
+}
