@@ -286,6 +286,30 @@ fn run_loop(o: &SimulateOpts<'_>, sys: &ControlAffine, h: &Expr) -> Result<Strin
             }
         }
     };
+    // A crossing of L_g L_f^(n-1) h = 0 between output times where g(x) u stays finite: the
+    // integrator may step over it, the control does not exist there.
+    let stop = match (stop, cmp.singular_crossing) {
+        (None, Some((ta, tb))) => {
+            let x_stop: Vec<f64> = cmp
+                .x
+                .last()
+                .map(|x| x.iter().copied().collect())
+                .unwrap_or_default();
+            let b = crate::analyze::bindings_at(sys, &x_stop, "--x0")?;
+            let lead = lin.lg_lf.eval(&b).ok().filter(|v| v.is_finite());
+            let cause = format!(
+                "the trajectory crosses the singular set of beta = 1/(L_g L_f^(n-1) h), L_g L_f^(n-1) h = {} = 0, between t = {ta} and t = {tb}: it changes sign there, so the control is unbounded on the way (g(x) u may stay finite, so the integrator could step over it); the run ends at t = {ta}, x = {x_stop:?}",
+                lin.lg_lf
+            );
+            Some(Stop {
+                t: ta,
+                x: x_stop,
+                lead,
+                cause,
+            })
+        }
+        (s, _) => s,
+    };
     if let Some(st) = &stop {
         eprintln!("brunovsky: warning: stopped early: {}", st.cause);
     }

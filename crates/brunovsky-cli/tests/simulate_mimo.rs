@@ -1,6 +1,7 @@
 //! `brunovsky simulate` on multi-input system files: the MIMO feedback-linearized loop
 //! u = A(x)^-1 (K T(x) - b(x)) beside its linear model, checked against closed forms, on the
-//! shipped two-link systems, and at the singular set of the decoupling matrix.
+//! shipped two-link systems, and at the singular set of the decoupling matrix; and the
+//! single-input loop crossing the singular set of beta.
 
 use std::process::Output;
 
@@ -218,4 +219,34 @@ fn bad_outputs_and_poles_are_named() {
     // the wrong number of poles
     let e = fails_with(&["--poles=-1,-2,-3"]);
     assert!(e.contains("expected 4 poles"), "{e}");
+}
+
+#[test]
+fn a_single_input_loop_crossing_the_singular_set_of_beta_stops_before_it() {
+    // beta = 1/x1; x1 = 1.25 e^{-3t} - 0.75 e^{-t} crosses zero at ln(5/3)/2 while x1 u stays
+    // finite: without the sign check the run "completed" with a peak |u| of ~7000
+    let v = json_of(&[
+        "simulate",
+        "crates/brunovsky-cli/tests/data/double_integrator_singular.toml",
+        "--x0",
+        "0.5,-3",
+        "--poles=-1,-3",
+        "--t-end",
+        "2",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(v["completed"], false);
+    let t_stop = v["stopped_at"]["t"].as_f64().unwrap();
+    let t_star = (5.0f64 / 3.0).ln() / 2.0;
+    assert!(
+        t_stop < t_star && t_star - t_stop <= 0.002 + 1e-12,
+        "{t_stop} vs {t_star}"
+    );
+    assert_eq!(v["t_last"].as_f64(), Some(t_stop));
+    assert!(
+        v["stopped_at"]["reason"].as_str().unwrap().contains("x1 = 0"),
+        "{}",
+        v["stopped_at"]
+    );
 }

@@ -382,6 +382,11 @@ pub struct DynLinearModelComparison {
     pub stats_plant: Stats,
     /// Work of the linear integration.
     pub stats_model: Stats,
+    /// `Some((t_a, t_b))` when $\beta = 1 / L_g L_f^{n-1} h$ changes sign (or is not finite)
+    /// between the output times `t_a` and `t_b`: the trajectory crossed the singular set, where
+    /// $u$ is unbounded even though $g(x)\,u$ may stay finite and the integrator step over it.
+    /// The results then end at `t_a`.
+    pub singular_crossing: Option<(f64, f64)>,
 }
 
 /// Simulates the loop of `sys` under `ctrl` from `x0` and the linear model from
@@ -389,6 +394,10 @@ pub struct DynLinearModelComparison {
 /// `times` (at least two, strictly monotone; the first is the start time), and compares them:
 /// [`crate::compare_with_linear_model`] for a run-time $n$, with bit-identical results for
 /// $n = N$.
+///
+/// Where $\beta(x(t))$ leaves the sign it has at $x_0$ between two output times, the results
+/// end at the earlier one and [`DynLinearModelComparison::singular_crossing`] says where (a
+/// crossing and return between two output times is not seen).
 ///
 /// # Errors
 /// [`ControlError::Shape`] when `x0` or `sys` does not match the controller's $n$; parameter
@@ -412,7 +421,24 @@ pub fn compare_with_linear_model_dyn<I: Integrator>(
     }
     let mut lp = DynLinearizedLoop::new(sys, ctrl, reference)?;
     let x0 = DVector::from_column_slice(x0);
-    let sol = integrator.solve_at_dyn(&mut lp, times, &x0)?;
+    let mut sol = integrator.solve_at_dyn(&mut lp, times, &x0)?;
+    // the first output time past a crossing of L_g L_f^(n-1) h = 0 (beta infinite there)
+    let tuple = &ctrl.parts.tuple;
+    let beta0 = tuple.beta(x0.as_slice());
+    let past = sol.y.iter().position(|x| {
+        let b = tuple.beta(x.as_slice());
+        !(b.is_finite() && (b > 0.0) == (beta0 > 0.0))
+    });
+    let singular_crossing = match past {
+        Some(j) if j > 0 => {
+            let crossing = (sol.t[j - 1], sol.t[j]);
+            sol.t.truncate(j);
+            sol.y.truncate(j);
+            Some(crossing)
+        }
+        _ => None,
+    };
+    let kept = sol.t.len();
     let mut y_d = DVector::zeros(n);
     let z_minus_yd = |x: &[f64], t: f64, y_d: &mut DVector<f64>| {
         let mut z = ctrl.transform(x);
@@ -427,7 +453,10 @@ pub fn compare_with_linear_model_dyn<I: Integrator>(
     let z0 = z_minus_yd(x0.as_slice(), t0, &mut y_d);
     // z' = A z by gemv, the product `A * z` of the fixed-size path, in place
     let mut lin = |_t: f64, z: &DVector<f64>, dz: &mut DVector<f64>| dz.gemv(1.0, &a, z, 0.0);
-    let model = integrator.solve_at_dyn(&mut lin, times, &z0)?;
+    // (at least two output times for the integrator; the extra one is dropped)
+    let mut model = integrator.solve_at_dyn(&mut lin, &times[..kept.max(2).min(times.len())], &z0)?;
+    model.t.truncate(kept);
+    model.y.truncate(kept);
     let mut z_of_x = Vec::with_capacity(sol.len());
     let mut u = Vec::with_capacity(sol.len());
     let mut max_deviation = 0.0f64;
@@ -466,6 +495,7 @@ pub fn compare_with_linear_model_dyn<I: Integrator>(
         max_deviation_exact,
         stats_plant: sol.stats,
         stats_model: model.stats,
+        singular_crossing,
     })
 }
 

@@ -202,3 +202,51 @@ fn dyn_controller_inputs_are_validated_with_typed_errors() {
         compare_with_linear_model_dyn(&fj, &ctrl, None, &[0.0; 3], &[0.0, 1.0], &Rk4::new(0.1)).unwrap_err();
     assert!(matches!(e, ControlError::Shape { .. }), "{e}");
 }
+
+#[test]
+fn the_comparison_ends_before_beta_changes_sign() {
+    // x1' = x2, x2' = x1 u, h = x1: beta = 1/x1. With poles (-1, -3) from (0.5, -3),
+    // x1 = 1.25 e^{-3t} - 0.75 e^{-t} crosses zero at ln(5/3)/2, where x1 u stays finite
+    let s = |n: &str| brunovsky_sym::Symbol::new(n);
+    let sys = ControlAffine::new(
+        "x1'' = x1 u",
+        vec![s("x1"), s("x2")],
+        vec![s("u")],
+        vec![brunovsky_sym::Expr::sym("x2"), brunovsky_sym::Expr::zero()],
+        vec![vec![brunovsky_sym::Expr::zero(), brunovsky_sym::Expr::sym("x1")]],
+        vec![brunovsky_sym::Expr::sym("x1")],
+        Default::default(),
+    )
+    .unwrap();
+    let ctrl = DynLinearizingController::with_poles(&sys, &sys.outputs()[0], &[-1.0, -3.0]).unwrap();
+    let times: Vec<f64> = (0..=100).map(|i| 0.01 * f64::from(i)).collect();
+    let cmp = compare_with_linear_model_dyn(
+        &sys,
+        &ctrl,
+        None,
+        &[0.5, -3.0],
+        &times,
+        &DormandPrince45::new(1e-10, 1e-12),
+    )
+    .unwrap();
+    let t_star = (5.0f64 / 3.0).ln() / 2.0;
+    let (ta, tb) = cmp.singular_crossing.expect("the crossing of x1 = 0 is reported");
+    assert!(ta < t_star && t_star < tb, "{ta} < {t_star} < {tb}");
+    assert_eq!(cmp.t.last(), Some(&ta));
+    assert_eq!(
+        (cmp.x.len(), cmp.z_model.len(), cmp.u.len()),
+        (cmp.t.len(), cmp.t.len(), cmp.t.len())
+    );
+    // from a start where the chain stays positive there is no crossing
+    let cmp = compare_with_linear_model_dyn(
+        &sys,
+        &ctrl,
+        None,
+        &[0.5, 0.0],
+        &times,
+        &DormandPrince45::new(1e-10, 1e-12),
+    )
+    .unwrap();
+    assert_eq!(cmp.singular_crossing, None);
+    assert_eq!(cmp.t.len(), times.len());
+}
