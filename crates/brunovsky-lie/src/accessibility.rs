@@ -18,11 +18,13 @@
 //! ## How it is computed
 //! With a drift, the chains $\mathrm{ad}_f^k g_j = [f, [f, \dots, [f, g_j]]]$ (brackets of the
 //! algebra, the columns of the controllability matrix) come first: $k = 1, 2, \dots$ while
-//! their generic rank (with $f$ and the $g_j$) grows, up to $k = n - 1$. When they reach rank
-//! $n$ generically and at every sample point, they are the answer: a 12-state system with two
-//! inputs needs $\mathrm{ad}_f^5 g_j$, which the search below, breadth first, does not reach
-//! within [`MAX_FIELDS`]. Otherwise (driftless, or rank below $n$ somewhere) the search below
-//! runs from the generators as if the chains had not been formed.
+//! their generic rank (with $f$ and the $g_j$) grows, up to $k = n - 1$, dropping a chain at
+//! an identically zero field; past generic rank $n$, one level more at a time while sample
+//! points fall short of $n$. When they reach rank $n$ at every sample point, with $f$, $g$ and
+//! their Jacobians finite there, they are the answer: a 12-state system with two inputs needs
+//! $\mathrm{ad}_f^5 g_j$, which the search below, breadth first, does not reach within
+//! [`MAX_FIELDS`]. Otherwise (driftless, a point where the rank stays below $n$ or a field is
+//! undefined) the search below runs from the generators as if the chains had not been formed.
 //!
 //! Brackets are formed level by level (level 1: the generators that are not
 //! identically zero; level $k+1$: $[X, Y]$ with $X$ a generator and $Y$ of level $k$),
@@ -44,9 +46,11 @@ use crate::region::Region;
 use crate::system::{ControlAffine, zero_check_bound};
 use crate::{LieError, Method};
 
-/// At most this many bracket levels are formed (level 1 = the generators).
+/// At most this many bracket levels are formed by the breadth-first search (level 1 = the
+/// generators). The drift chains $\mathrm{ad}_f^k g_j$, formed first, go up to level $n$.
 pub const MAX_BRACKET_DEPTH: usize = 6;
-/// At most this many fields are kept in the accessibility distribution.
+/// At most this many fields are kept by the breadth-first search. The drift chains, when they
+/// answer, keep at most $1 + m n$ (the generators and $\mathrm{ad}_f^k g_j$, $k < n$).
 pub const MAX_FIELDS: usize = 24;
 
 /// The accessibility distribution and its rank over a region.
@@ -124,7 +128,7 @@ pub fn accessibility(
             generators.push((format!("g{}", j + 1), g.clone()));
         }
     }
-    if !driftless && let Some(report) = chains_reach_n(sys, region, tol, &generators, method)? {
+    if !driftless && let Some(report) = chains_reach_n(sys, region, tol, &generators, method, &nonzero)? {
         return Ok(report);
     }
     let mut names: Vec<String> = generators.iter().map(|(s, _)| s.clone()).collect();
@@ -194,9 +198,15 @@ fn chains_reach_n(
     region: &Region,
     tol: RankTolerance,
     generators: &[(String, Vec<Expr>)],
-    method: Method,
+    mut method: Method,
+    nonzero: &dyn Fn(&[Expr], &mut Method) -> bool,
 ) -> Result<Option<AccessibilityReport>, LieError> {
     let n = sys.n();
+    // a later bracket can be undefined where f and g are not differentiable: the chains stand
+    // for the algebra only where f, g and their Jacobians are finite on the sample
+    if !crate::controllability::smooth_on_sample(sys, region) {
+        return Ok(None);
+    }
     let mut names: Vec<String> = generators.iter().map(|(s, _)| s.clone()).collect();
     let mut fields: Vec<Vec<Expr>> = generators.iter().map(|(_, v)| v.clone()).collect();
     let mut table = BracketTable::new(vec![sys.f.clone()], sys.states.clone());
@@ -213,14 +223,24 @@ fn chains_reach_n(
     };
     let mut rank = generic_rank(&fields);
     let mut depth = 1;
-    while rank.is_some_and(|r| r < n) && depth < n {
-        for (idx, name) in last.iter_mut() {
+    // one level of every chain that has not reached an identically zero field ([f, 0] = 0)
+    let mut grow = |last: &mut Vec<(usize, String)>, names: &mut Vec<String>, fields: &mut Vec<Vec<Expr>>| {
+        let mut grown = Vec::with_capacity(last.len());
+        for (idx, name) in last.iter() {
             let next = table.bracket(0, *idx);
-            *idx = table.push(next);
-            *name = format!("[f,{name}]");
+            if !nonzero(&next, &mut method) {
+                continue;
+            }
+            let idx = table.push(next);
+            let name = format!("[f,{name}]");
             names.push(name.clone());
-            fields.push(table.field(*idx).to_vec());
+            fields.push(table.field(idx).to_vec());
+            grown.push((idx, name));
         }
+        *last = grown;
+    };
+    while rank.is_some_and(|r| r < n) && depth < n && !last.is_empty() {
+        grow(&mut last, &mut names, &mut fields);
         depth += 1;
         let grown = generic_rank(&fields);
         if grown <= rank {
@@ -231,10 +251,22 @@ fn chains_reach_n(
     if rank != Some(n) {
         return Ok(None);
     }
-    let region_rank = Distribution::new(sys, fields.clone())?.region_rank(region, tol)?;
-    if region_rank.generic_rank < n || region_rank.deficient_count > 0 || region_rank.undefined_count > 0 {
-        return Ok(None);
-    }
+    // rank n generically; past it, one more level at a time while sample points fall short
+    // of n (up to level n), as the breadth-first search does
+    let region_rank = loop {
+        let region_rank = Distribution::new(sys, fields.clone())?.region_rank(region, tol)?;
+        if region_rank.undefined_count > 0 || region_rank.generic_rank < n {
+            return Ok(None);
+        }
+        if region_rank.deficient_count == 0 {
+            break region_rank;
+        }
+        if depth >= n || last.is_empty() {
+            return Ok(None);
+        }
+        grow(&mut last, &mut names, &mut fields);
+        depth += 1;
+    };
     Ok(Some(AccessibilityReport {
         names,
         fields,

@@ -53,7 +53,10 @@ pub struct ControllabilityReport {
     /// How `full_rank` was decided.
     pub method: Method,
     /// The numeric ranks over the region: points where $\mathrm{rank}\, M(x) < n$ are in
-    /// `region.deficient`.
+    /// `region.deficient`. Of the columns formed: with several inputs and `k_max < n - 1` the
+    /// ranks, deficient and undefined points are the whole matrix's (rank $n$ everywhere on the
+    /// sample, and $f$, $g$ and their Jacobians finite there), but the singular values, the
+    /// scales, the witness and the number of points evaluated describe the smaller matrix.
     pub region: RegionRank,
 }
 
@@ -151,14 +154,19 @@ fn grown_columns(
         .map(|gj| table.push(gj.iter().cloned().map(tidy).collect()))
         .collect();
     let mut columns: Vec<Vec<Expr>> = last.iter().map(|&i| table.field(i).to_vec()).collect();
+    // Stopping early drops the later columns' undefined points: only where f, g and their
+    // Jacobians are finite on the whole sample. After one prefix of generic rank n that is
+    // deficient or undefined somewhere, the whole matrix decides (no region rank per order).
+    let mut may_stop = smooth_on_sample(sys, region);
     let mut k = 0;
     loop {
         let last_order = k + 1 >= n;
         let generic_full = last_order
-            || generic_ranks_with_witness(&[columns_to_rows(&columns, n)])
-                .pop()
-                .flatten()
-                .is_some_and(|(r, _, _)| r >= n);
+            || (may_stop
+                && generic_ranks_with_witness(&[columns_to_rows(&columns, n)])
+                    .pop()
+                    .flatten()
+                    .is_some_and(|(r, _, _)| r >= n));
         if generic_full {
             let region_rank = Distribution::new(sys, columns.clone())?.region_rank(region, tol)?;
             let everywhere = region_rank.generic_rank >= n
@@ -167,6 +175,7 @@ fn grown_columns(
             if last_order || everywhere {
                 return Ok((columns, k, region_rank));
             }
+            may_stop = false;
         }
         k += 1;
         for idx in last.iter_mut() {
@@ -175,4 +184,40 @@ fn grown_columns(
             columns.push(table.field(*idx).to_vec());
         }
     }
+}
+
+/// `true` when $f$, the $g_j$ and their Jacobians are finite at every point of `region`'s whole
+/// sample ([`Region::points`]) with the system's bound parameter values (`false` when a
+/// parameter has none). The columns $\mathrm{ad}_f^k g_j$ are built from derivatives of these,
+/// so a prefix of the controllability matrix (or of the accessibility chains) may stand for the
+/// whole only where they are defined; a point where only a second or higher derivative is
+/// undefined is not seen.
+pub(crate) fn smooth_on_sample(sys: &ControlAffine, region: &Region) -> bool {
+    if sys.params.values().any(Option::is_none) {
+        return false;
+    }
+    let values = sys.bound_values();
+    let mut exprs = vec![];
+    for field in std::iter::once(&sys.f).chain(sys.g.iter()) {
+        for e in field {
+            let e = if values.is_empty() {
+                e.clone()
+            } else {
+                e.subs(&values)
+            };
+            for x in &sys.states {
+                exprs.push(e.diff(x));
+            }
+            exprs.push(e);
+        }
+    }
+    let Ok(prog) = brunovsky_sym::compile(&exprs, &sys.states) else {
+        return false;
+    };
+    let mut ev = prog.evaluator();
+    let mut out = vec![0.0; exprs.len()];
+    region.points().iter().all(|p| {
+        ev.eval(p, &mut out);
+        out.iter().all(|v| v.is_finite())
+    })
 }

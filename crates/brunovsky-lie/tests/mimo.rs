@@ -240,6 +240,8 @@ fn controllability_matrix_columns_grow_past_a_point_where_the_first_ones_lose_ra
     let c = controllability(&sys, &Region::cube(3, -1.0, 1.0).unwrap(), tol).unwrap();
     assert_eq!(c.k_max, 2);
     assert_eq!(c.columns.len(), 6);
+    // (the grid meets x1 = x2 = x3 = 0, where even the whole matrix has rank 2)
+    assert!(c.region.deficient_count > 0);
     assert!(
         c.region.deficient.iter().all(|p| p.x[2] == 0.0),
         "{:?}",
@@ -280,4 +282,61 @@ fn accessibility_follows_the_drift_chains_to_rank_n() {
             .zip(&ad1)
             .all(|(p, q)| ZeroCheck::of(&(p.clone() - q.clone())).zero)
     );
+}
+
+#[test]
+fn a_prefix_does_not_stand_for_the_matrix_where_f_is_undefined() {
+    // f = (x2, 1/x1), g = I: [g1, g2] has rank 2 everywhere, but ad_f g_j contain 1/x1^2,
+    // undefined on the grid's x1 = 0. The whole matrix is formed and those points counted
+    let sys = ControlAffine::new(
+        "pole in f",
+        syms(&["x1", "x2"]),
+        syms(&["u1", "u2"]),
+        vec![s("x2"), Expr::one() / s("x1")],
+        vec![vec![Expr::one(), Expr::zero()], vec![Expr::zero(), Expr::one()]],
+        vec![],
+        BTreeMap::new(),
+    )
+    .unwrap();
+    let tol = RankTolerance::default();
+    let region = Region::cube(2, -1.0, 1.0).unwrap();
+    assert!(region.points().iter().any(|p| p[0] == 0.0));
+    let c = controllability(&sys, &region, tol).unwrap();
+    assert_eq!(c.k_max, 1);
+    assert!(c.region.undefined_count > 0, "{:?}", c.region);
+    // off the pole the prefix k = 0 decides
+    let off = Region::new(vec![(0.5, 1.0), (-1.0, 1.0)]).unwrap();
+    let c = controllability(&sys, &off, tol).unwrap();
+    assert_eq!(
+        (c.k_max, c.region.undefined_count, c.region.deficient_count),
+        (0, 0, 0)
+    );
+}
+
+#[test]
+fn accessibility_chains_drop_identically_zero_brackets() {
+    // f = (x2, x3, 0, x1^2), g1 = e3, g2 = e4: [f, g2] = -df/dx4 = 0, so the chain of g2 ends at
+    // g2; [f, g1] = (0, -1, 0, 0) and [f, [f, g1]] = (1, 0, 0, 0) give rank 4
+    let sys = ControlAffine::new(
+        "zero chain",
+        syms(&["x1", "x2", "x3", "x4"]),
+        syms(&["u1", "u2"]),
+        vec![s("x2"), s("x3"), Expr::zero(), s("x1").powi(2)],
+        vec![
+            vec![Expr::zero(), Expr::zero(), Expr::one(), Expr::zero()],
+            vec![Expr::zero(), Expr::zero(), Expr::zero(), Expr::one()],
+        ],
+        vec![],
+        BTreeMap::new(),
+    )
+    .unwrap();
+    let a = accessibility(
+        &sys,
+        &Region::cube(4, -1.0, 1.0).unwrap(),
+        RankTolerance::default(),
+    )
+    .unwrap();
+    assert!(a.larc, "{:?}", a.names);
+    assert_eq!(a.names, ["f", "g1", "g2", "[f,g1]", "[f,[f,g1]]"]);
+    assert_eq!(a.depth, 3);
 }
