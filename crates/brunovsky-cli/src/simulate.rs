@@ -144,6 +144,19 @@ struct Stop {
     cause: String,
 }
 
+/// `--x0` (n entries), `--poles` (n of them) and the output times of a `simulate` run.
+pub(crate) fn run_inputs(o: &SimulateOpts<'_>, n: usize) -> Result<(Vec<f64>, Vec<Complex64>, Vec<f64>)> {
+    let x0 = args::vector_n("--x0", o.x0, n)?;
+    let poles = poles("--poles", o.poles)?;
+    if poles.len() != n {
+        return Err(CliError::arg(
+            "--poles",
+            format!("expected {n} poles (one per state), got {}", poles.len()),
+        ));
+    }
+    Ok((x0, poles, output_times(o)?))
+}
+
 /// The output times `0, dt, ..., t_end` of `--t-end` and `--dt-out` (default `t_end/1000`).
 pub(crate) fn output_times(o: &SimulateOpts<'_>) -> Result<Vec<f64>> {
     if !(o.t_end.is_finite() && o.t_end > 0.0) {
@@ -178,15 +191,7 @@ pub(crate) fn output_times(o: &SimulateOpts<'_>) -> Result<Vec<f64>> {
 /// brunovsky-ode and brunovsky-control) beside its linear model.
 fn run_loop(o: &SimulateOpts<'_>, sys: &ControlAffine, h: &Expr) -> Result<String> {
     let n = sys.n();
-    let x0 = args::vector_n("--x0", o.x0, n)?;
-    let poles = poles("--poles", o.poles)?;
-    if poles.len() != n {
-        return Err(CliError::arg(
-            "--poles",
-            format!("expected {n} poles (one per state), got {}", poles.len()),
-        ));
-    }
-    let times = output_times(o)?;
+    let (x0, poles, times) = run_inputs(o, n)?;
     let lin = brunovsky_lie::FeedbackLinearization::new(sys, h)?;
     let k = brunovsky_control::chain_gains(&poles)?;
     let ctrl = DynLinearizingController::new(&lin, k.as_slice())?;

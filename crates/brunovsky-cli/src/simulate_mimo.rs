@@ -14,9 +14,7 @@ use serde_json::json;
 
 use crate::args;
 use crate::error::{CliError, Result};
-use crate::simulate::{
-    FOLLOW_RTOL, SimulateOpts, output_times, pole_text, poles, poles_json, unstable_poles_warning,
-};
+use crate::simulate::{FOLLOW_RTOL, SimulateOpts, pole_text, poles_json, run_inputs, unstable_poles_warning};
 use crate::util::{Format, parse_expr_for};
 use crate::with_solver;
 
@@ -105,15 +103,7 @@ pub fn run(o: &SimulateOpts<'_>, sys: &ControlAffine) -> Result<String> {
     crate::util::require_numbers(sys, "simulation")?;
     let n = sys.n();
     let outputs = choose_outputs(sys, o.output)?;
-    let x0 = args::vector_n("--x0", o.x0, n)?;
-    let poles = poles("--poles", o.poles)?;
-    if poles.len() != n {
-        return Err(CliError::arg(
-            "--poles",
-            format!("expected {n} poles (one per state), got {}", poles.len()),
-        ));
-    }
-    let times = output_times(o)?;
+    let (x0, poles, times) = run_inputs(o, n)?;
     let text = |hs: &[Expr]| hs.iter().map(|h| h.to_string()).collect::<Vec<_>>().join(", ");
     let vrd = brunovsky_lie::vector_relative_degree(sys, &outputs, None, RankTolerance::default())?;
     if !vrd.exists {

@@ -3,32 +3,13 @@
 //! shipped two-link systems, and at the singular set of the decoupling matrix; and the
 //! single-input loop crossing the singular set of beta.
 
-use std::process::Output;
-
 use serde_json::{Value, json};
 
 mod common;
-use common::run;
+use common::{json as json_of, run, text};
 
 const TWO_CHAINS: &str = "crates/brunovsky-cli/tests/data/two_chains.toml";
 const SINGULAR: &str = "crates/brunovsky-cli/tests/data/two_chains_singular.toml";
-
-#[track_caller]
-fn ok(args: &[&str]) -> Output {
-    let out = run(args);
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
-
-#[track_caller]
-fn json_of(args: &[&str]) -> Value {
-    serde_json::from_slice(&ok(args).stdout).expect("valid JSON")
-}
 
 /// Exit code 2 and one line on stderr; returns it.
 #[track_caller]
@@ -88,21 +69,17 @@ fn two_chains_follow_their_closed_form() {
         v["max_abs_T_minus_exp"]
     );
     // CSV: t, the states, T1..T4, z1..z4, then the inputs by name
-    let csv = String::from_utf8(
-        ok(&[
-            "simulate",
-            TWO_CHAINS,
-            "--x0",
-            "1,0,0.5,0.25",
-            "--poles=-1,-2,-1,-3",
-            "--t-end",
-            "1",
-            "--format",
-            "csv",
-        ])
-        .stdout,
-    )
-    .unwrap();
+    let csv = text(&[
+        "simulate",
+        TWO_CHAINS,
+        "--x0",
+        "1,0,0.5,0.25",
+        "--poles=-1,-2,-1,-3",
+        "--t-end",
+        "1",
+        "--format",
+        "csv",
+    ]);
     let mut lines = csv.lines();
     assert_eq!(lines.next(), Some("t,x1,x2,x3,x4,T1,T2,T3,T4,z1,z2,z3,z4,u1,u2"));
     let first: Vec<f64> = lines
