@@ -801,12 +801,19 @@ pub struct LinearModelComparison<const N: usize> {
     pub stats_plant: Stats,
     /// Work of the linear integration.
     pub stats_model: Stats,
+    /// `Some((t_a, t_b))` when $\beta = 1 / L_g L_f^{n-1} h$ changes sign (or is not finite)
+    /// between the output times `t_a` and `t_b`: the trajectory crossed the singular set, where
+    /// $u$ is unbounded even though $g(x)\,u$ may stay finite and the integrator step over it.
+    /// The results then end at `t_a` ([`crate::DynLinearModelComparison::singular_crossing`]).
+    pub singular_crossing: Option<(f64, f64)>,
 }
 
 /// Simulates the loop of `sys` under `ctrl` from `x0` and the linear model
 /// from $z_0 = T(x_0)$ (tracking: $e_0 = T(x_0) - Y_d(t_0)$), both with
 /// `integrator`, output at `times` (at least two, strictly monotone; the first
-/// is the start time), and compares them (module docs).
+/// is the start time), and compares them (module docs). Where $\beta(x(t))$ leaves the sign it
+/// has at $x_0$ between two output times, the results end at the earlier one
+/// ([`LinearModelComparison::singular_crossing`]).
 ///
 /// # Errors
 /// Shape, parameter and integrator errors ([`ControlError::Ode`]; a control
@@ -821,13 +828,32 @@ pub fn compare_with_linear_model<const N: usize, I: Integrator>(
     integrator: &I,
 ) -> Result<LinearModelComparison<N>, ControlError> {
     let mut lp = LinearizedLoop::new(sys, ctrl, reference)?;
-    let sol = integrator.solve_at(&mut lp, times, x0)?;
+    let mut sol = integrator.solve_at(&mut lp, times, x0)?;
+    // the first output time past a crossing of L_g L_f^(n-1) h = 0 (beta infinite there)
+    let beta0 = ctrl.tuple().beta(x0.as_slice());
+    let past = sol.y.iter().position(|x| {
+        let b = ctrl.tuple().beta(x.as_slice());
+        !(b.is_finite() && (b > 0.0) == (beta0 > 0.0))
+    });
+    let singular_crossing = match past {
+        Some(j) if j > 0 => {
+            let crossing = (sol.t[j - 1], sol.t[j]);
+            sol.t.truncate(j);
+            sol.y.truncate(j);
+            Some(crossing)
+        }
+        _ => None,
+    };
+    let kept = sol.t.len();
     let y_d = |t: f64| reference.map_or_else(SVector::<f64, N>::zeros, |r| r.eval(t).0);
     let a = ctrl.closed_loop_matrix();
     let t0 = times.first().copied().unwrap_or(0.0);
     let z0 = ctrl.transform(x0) - y_d(t0);
     let mut lin = |_t: f64, z: &SVector<f64, N>| a * z;
-    let model = integrator.solve_at(&mut lin, times, &z0)?;
+    // (at least two output times for the integrator; the extra one is dropped)
+    let mut model = integrator.solve_at(&mut lin, &times[..kept.max(2).min(times.len())], &z0)?;
+    model.t.truncate(kept);
+    model.y.truncate(kept);
     let mut z_of_x = Vec::with_capacity(sol.len());
     let mut u = Vec::with_capacity(sol.len());
     let mut max_deviation = 0.0f64;
@@ -868,6 +894,7 @@ pub fn compare_with_linear_model<const N: usize, I: Integrator>(
         max_deviation_exact,
         stats_plant: sol.stats,
         stats_model: model.stats,
+        singular_crossing,
     })
 }
 

@@ -237,6 +237,23 @@ fn the_comparison_ends_before_beta_changes_sign() {
         (cmp.x.len(), cmp.z_model.len(), cmp.u.len()),
         (cmp.t.len(), cmp.t.len(), cmp.t.len())
     );
+    // the fixed-size comparison ends at the same output time
+    let fixed =
+        FeedbackLinearizingController::<2>::with_poles(&sys, &sys.outputs()[0], &[-1.0, -3.0]).unwrap();
+    let f = compare_with_linear_model(
+        &sys,
+        &fixed,
+        None,
+        &SVector::<f64, 2>::new(0.5, -3.0),
+        &times,
+        &DormandPrince45::new(1e-10, 1e-12),
+    )
+    .unwrap();
+    assert_eq!(f.singular_crossing, Some((ta, tb)));
+    assert_eq!(
+        (f.t.len(), f.z_model.len(), f.u.len()),
+        (cmp.t.len(), cmp.t.len(), cmp.t.len())
+    );
     // from a start where the chain stays positive there is no crossing
     let cmp = compare_with_linear_model_dyn(
         &sys,
