@@ -19,7 +19,9 @@ use brunovsky_sym::{Backend, Compiled, Evaluate, FastProgram};
 use nalgebra::{DMatrix, DVector};
 
 use crate::error::ControlError;
-use crate::feedback::{ConstantOutput, DynLawParts, FeedbackLinearizingController, SineOutput};
+use crate::feedback::{
+    ConstantOutput, DynLawParts, FeedbackLinearizingController, SineOutput, singular_crossing,
+};
 use crate::poles::chain_gains_real;
 use crate::sim::DynControlLaw;
 
@@ -382,7 +384,7 @@ pub struct DynLinearModelComparison {
     pub stats_plant: Stats,
     /// Work of the linear integration.
     pub stats_model: Stats,
-    /// `Some((t_a, t_b))` when $\beta = 1 / L_g L_f^{n-1} h$ changes sign (or is not finite)
+    /// `Some((t_a, t_b))` when $\beta = 1 / L_g L_f^{n-1} h$ changes sign (or is zero or not finite)
     /// between the output times `t_a` and `t_b`: the trajectory crossed the singular set, where
     /// $u$ is unbounded even though $g(x)\,u$ may stay finite and the integrator step over it.
     /// The results then end at `t_a`.
@@ -422,22 +424,13 @@ pub fn compare_with_linear_model_dyn<I: Integrator>(
     let mut lp = DynLinearizedLoop::new(sys, ctrl, reference)?;
     let x0 = DVector::from_column_slice(x0);
     let mut sol = integrator.solve_at_dyn(&mut lp, times, &x0)?;
-    // the first output time past a crossing of L_g L_f^(n-1) h = 0 (beta infinite there)
-    let tuple = &ctrl.parts.tuple;
-    let beta0 = tuple.beta(x0.as_slice());
-    let past = sol.y.iter().position(|x| {
-        let b = tuple.beta(x.as_slice());
-        !(b.is_finite() && (b > 0.0) == (beta0 > 0.0))
-    });
-    let singular_crossing = match past {
-        Some(j) if j > 0 => {
-            let crossing = (sol.t[j - 1], sol.t[j]);
-            sol.t.truncate(j);
-            sol.y.truncate(j);
-            Some(crossing)
-        }
-        _ => None,
-    };
+    // past a crossing of L_g L_f^(n-1) h = 0 (beta infinite there) the results end
+    let crossing = singular_crossing(&sol.t, &sol.y, |x| ctrl.parts.tuple.beta(x.as_slice()));
+    if let Some((j, _)) = crossing {
+        sol.t.truncate(j);
+        sol.y.truncate(j);
+    }
+    let singular_crossing = crossing.map(|(_, c)| c);
     let kept = sol.t.len();
     let mut y_d = DVector::zeros(n);
     let z_minus_yd = |x: &[f64], t: f64, y_d: &mut DVector<f64>| {

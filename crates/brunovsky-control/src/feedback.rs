@@ -801,11 +801,28 @@ pub struct LinearModelComparison<const N: usize> {
     pub stats_plant: Stats,
     /// Work of the linear integration.
     pub stats_model: Stats,
-    /// `Some((t_a, t_b))` when $\beta = 1 / L_g L_f^{n-1} h$ changes sign (or is not finite)
+    /// `Some((t_a, t_b))` when $\beta = 1 / L_g L_f^{n-1} h$ changes sign (or is zero or not finite)
     /// between the output times `t_a` and `t_b`: the trajectory crossed the singular set, where
     /// $u$ is unbounded even though $g(x)\,u$ may stay finite and the integrator step over it.
     /// The results then end at `t_a` ([`crate::DynLinearModelComparison::singular_crossing`]).
     pub singular_crossing: Option<(f64, f64)>,
+}
+
+/// Where a run at output times `t` with states `x` crosses the singular set of a scalar `s`
+/// ($\beta$, $\det A$): the first output `j > 0` where $s(x_j)$ is zero, not finite, or of the
+/// other sign than $s(x_0)$, with the interval $(t_{j-1}, t_j)$ it lies in. `None` when there is
+/// none, or when $s(x_0)$ is itself zero or not finite.
+pub(crate) fn singular_crossing<X>(
+    t: &[f64],
+    x: &[X],
+    mut s: impl FnMut(&X) -> f64,
+) -> Option<(usize, (f64, f64))> {
+    let s0 = s(x.first()?);
+    let j = x.iter().position(|xi| {
+        let v = s(xi);
+        !(v.is_finite() && v != 0.0 && (v > 0.0) == (s0 > 0.0))
+    })?;
+    (j > 0).then(|| (j, (t[j - 1], t[j])))
 }
 
 /// Simulates the loop of `sys` under `ctrl` from `x0` and the linear model
@@ -829,21 +846,13 @@ pub fn compare_with_linear_model<const N: usize, I: Integrator>(
 ) -> Result<LinearModelComparison<N>, ControlError> {
     let mut lp = LinearizedLoop::new(sys, ctrl, reference)?;
     let mut sol = integrator.solve_at(&mut lp, times, x0)?;
-    // the first output time past a crossing of L_g L_f^(n-1) h = 0 (beta infinite there)
-    let beta0 = ctrl.tuple().beta(x0.as_slice());
-    let past = sol.y.iter().position(|x| {
-        let b = ctrl.tuple().beta(x.as_slice());
-        !(b.is_finite() && (b > 0.0) == (beta0 > 0.0))
-    });
-    let singular_crossing = match past {
-        Some(j) if j > 0 => {
-            let crossing = (sol.t[j - 1], sol.t[j]);
-            sol.t.truncate(j);
-            sol.y.truncate(j);
-            Some(crossing)
-        }
-        _ => None,
-    };
+    // past a crossing of L_g L_f^(n-1) h = 0 (beta infinite there) the results end
+    let crossing = singular_crossing(&sol.t, &sol.y, |x| ctrl.tuple().beta(x.as_slice()));
+    if let Some((j, _)) = crossing {
+        sol.t.truncate(j);
+        sol.y.truncate(j);
+    }
+    let singular_crossing = crossing.map(|(_, c)| c);
     let kept = sol.t.len();
     let y_d = |t: f64| reference.map_or_else(SVector::<f64, N>::zeros, |r| r.eval(t).0);
     let a = ctrl.closed_loop_matrix();

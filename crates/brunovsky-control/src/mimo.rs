@@ -22,7 +22,7 @@ use brunovsky_sym::{Compiled, Expr, Symbol, compile};
 use nalgebra::{DMatrix, DVector, SVector};
 
 use crate::error::ControlError;
-use crate::feedback::AffineDynamics;
+use crate::feedback::{AffineDynamics, singular_crossing};
 use crate::poles::chain_gains_real;
 
 /// The MIMO feedback-linearizing controller (module docs).
@@ -475,22 +475,14 @@ pub fn compare_mimo_with_linear_model<I: Integrator>(
     }
     let mut plant = AffineDynamics::new(sys)?;
     let mut run = crate::sim::simulate_dyn(integrator, &mut plant, ctrl, x0, times)?;
-    // the first output time past a crossing of det A = 0
-    let det0 = ctrl.decoupling_det(x0);
-    let past = run.x.iter().position(|x| {
-        let d = ctrl.decoupling_det(x.as_slice());
-        !(d.is_finite() && d != 0.0 && (d > 0.0) == (det0 > 0.0))
-    });
-    let singular_crossing = match past {
-        Some(j) if j > 0 => {
-            let crossing = (run.t[j - 1], run.t[j]);
-            run.t.truncate(j);
-            run.x.truncate(j);
-            run.u.truncate(j);
-            Some(crossing)
-        }
-        _ => None,
-    };
+    // past a crossing of det A = 0 the results end
+    let crossing = singular_crossing(&run.t, &run.x, |x| ctrl.decoupling_det(x.as_slice()));
+    if let Some((j, _)) = crossing {
+        run.t.truncate(j);
+        run.x.truncate(j);
+        run.u.truncate(j);
+    }
+    let singular_crossing = crossing.map(|(_, c)| c);
     let kept = run.t.len();
     let a = ctrl.closed_loop_matrix();
     let mut lin = |_t: f64, z: &DVector<f64>, dz: &mut DVector<f64>| dz.gemv(1.0, &a, z, 0.0);
