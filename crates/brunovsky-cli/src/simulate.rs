@@ -144,6 +144,63 @@ struct Stop {
     cause: String,
 }
 
+/// The CSV of a `simulate` run: the header `t`, the `states` by name, `T1..Tn`, `z1..zn`, then
+/// `inputs`; then one line per `(t, values)` of `rows` in that column order.
+pub(crate) fn run_csv(
+    states: &[&str],
+    inputs: &[&str],
+    rows: impl Iterator<Item = (f64, Vec<f64>)>,
+) -> String {
+    let n = states.len();
+    let mut s = String::from("t");
+    for name in states {
+        s.push_str(&format!(",{name}"));
+    }
+    for i in 1..=n {
+        s.push_str(&format!(",T{i}"));
+    }
+    for i in 1..=n {
+        s.push_str(&format!(",z{i}"));
+    }
+    for u in inputs {
+        s.push_str(&format!(",{u}"));
+    }
+    s.push('\n');
+    for (t, values) in rows {
+        s.push_str(&format!("{t}"));
+        for v in values {
+            s.push_str(&format!(",{v}"));
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// The loop must follow its linear model: `max |T(x) - z| <= FOLLOW_RTOL * max(1, max |z|)`.
+/// When it does not (an integrator too coarse, a start on the singular set) and the run did not
+/// stop early, the warning says so instead of passing the run off, naming the `singular` set.
+pub(crate) fn follow_check(
+    max_deviation: f64,
+    z_model: &[nalgebra::DVector<f64>],
+    stopped: bool,
+    singular: &str,
+) -> (bool, Option<String>) {
+    let z_scale = z_model.iter().fold(1.0f64, |m, z| m.max(z.amax()));
+    let follows = max_deviation <= FOLLOW_RTOL * z_scale;
+    let warning = (!follows && !stopped).then(|| {
+        format!(
+            "the closed loop does not follow its linear model: max |T(x) - z| = {max_deviation:.3e} exceeds {FOLLOW_RTOL:e} x max |z| = {:.3e}; tighten the integrator or check the start against the singular set of {singular}",
+            FOLLOW_RTOL * z_scale
+        )
+    });
+    (follows, warning)
+}
+
+/// An integration's work in JSON: `steps`, `rejected`, `rhs_evals`.
+pub(crate) fn stats_json(s: &brunovsky_ode::Stats) -> serde_json::Value {
+    json!({ "steps": s.steps, "rejected": s.rejected, "rhs_evals": s.rhs_evals })
+}
+
 /// `--x0` (n entries), `--poles` (n of them) and the output times of a `simulate` run.
 pub(crate) fn run_inputs(o: &SimulateOpts<'_>, n: usize) -> Result<(Vec<f64>, Vec<Complex64>, Vec<f64>)> {
     let x0 = args::vector_n("--x0", o.x0, n)?;
@@ -320,31 +377,17 @@ fn run_loop(o: &SimulateOpts<'_>, sys: &ControlAffine, h: &Expr) -> Result<Strin
     }
     let names: Vec<&str> = sys.states().iter().map(|s| s.name()).collect();
     Ok(match o.format {
-        Format::Csv => {
-            let mut s = String::from("t");
-            for n in &names {
-                s.push_str(&format!(",{n}"));
-            }
-            for i in 1..=n {
-                s.push_str(&format!(",T{i}"));
-            }
-            for i in 1..=n {
-                s.push_str(&format!(",z{i}"));
-            }
-            s.push_str(",u\n");
-            for k in 0..cmp.t.len() {
-                s.push_str(&format!("{}", cmp.t[k]));
-                for v in cmp.x[k]
+        Format::Csv => run_csv(
+            &names,
+            &["u"],
+            (0..cmp.t.len()).map(|k| {
+                let row = cmp.x[k]
                     .iter()
                     .chain(cmp.z_of_x[k].iter())
-                    .chain(cmp.z_model[k].iter())
-                {
-                    s.push_str(&format!(",{v}"));
-                }
-                s.push_str(&format!(",{}\n", cmp.u[k]));
-            }
-            s
-        }
+                    .chain(cmp.z_model[k].iter());
+                (cmp.t[k], row.copied().chain([cmp.u[k]]).collect())
+            }),
+        ),
         _ => {
             let last = cmp
                 .x
@@ -352,17 +395,7 @@ fn run_loop(o: &SimulateOpts<'_>, sys: &ControlAffine, h: &Expr) -> Result<Strin
                 .map(|x| x.iter().copied().collect::<Vec<_>>())
                 .unwrap_or_default();
             let peak_u = cmp.u.iter().fold(0.0f64, |m, u| m.max(u.abs()));
-            // The loop must follow its linear model; when it does not (an integrator
-            // too coarse, a start on the singular set), say so instead of passing the run off.
-            let z_scale = cmp.z_model.iter().fold(1.0f64, |m, z| m.max(z.amax()));
-            let follows = cmp.max_deviation <= FOLLOW_RTOL * z_scale;
-            let warning = (!follows && stop.is_none()).then(|| {
-                format!(
-                    "the closed loop does not follow its linear model: max |T(x) - z| = {:.3e} exceeds {FOLLOW_RTOL:e} x max |z| = {:.3e}; tighten the integrator or check the start against the singular set of beta",
-                    cmp.max_deviation,
-                    FOLLOW_RTOL * z_scale
-                )
-            });
+            let (follows, warning) = follow_check(cmp.max_deviation, &cmp.z_model, stop.is_some(), "beta");
             let v = json!({
                 "system": sys.name(),
                 "output": h.to_text(),
@@ -381,8 +414,8 @@ fn run_loop(o: &SimulateOpts<'_>, sys: &ControlAffine, h: &Expr) -> Result<Strin
                 "peak_u": peak_u,
                 "follows_linear_model": follows,
                 "warning": warning,
-                "stats": { "steps": cmp.stats_plant.steps, "rejected": cmp.stats_plant.rejected, "rhs_evals": cmp.stats_plant.rhs_evals },
-                "stats_linear_model": { "steps": cmp.stats_model.steps, "rejected": cmp.stats_model.rejected, "rhs_evals": cmp.stats_model.rhs_evals },
+                "stats": stats_json(&cmp.stats_plant),
+                "stats_linear_model": stats_json(&cmp.stats_model),
             });
             if let Some(w) = &warning {
                 eprintln!("brunovsky: warning: {w}");

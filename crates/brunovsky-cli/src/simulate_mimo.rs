@@ -14,7 +14,10 @@ use serde_json::json;
 
 use crate::args;
 use crate::error::{CliError, Result};
-use crate::simulate::{FOLLOW_RTOL, SimulateOpts, pole_text, poles_json, run_inputs, unstable_poles_warning};
+use crate::simulate::{
+    SimulateOpts, follow_check, pole_text, poles_json, run_csv, run_inputs, stats_json,
+    unstable_poles_warning,
+};
 use crate::util::{Format, parse_expr_for};
 use crate::with_solver;
 
@@ -170,35 +173,17 @@ pub fn run(o: &SimulateOpts<'_>, sys: &ControlAffine) -> Result<String> {
     let inputs: Vec<&str> = sys.inputs().iter().map(|s| s.name()).collect();
     let m = sys.m();
     Ok(match o.format {
-        Format::Csv => {
-            let mut s = String::from("t");
-            for name in &names {
-                s.push_str(&format!(",{name}"));
-            }
-            for i in 1..=n {
-                s.push_str(&format!(",T{i}"));
-            }
-            for i in 1..=n {
-                s.push_str(&format!(",z{i}"));
-            }
-            for u in &inputs {
-                s.push_str(&format!(",{u}"));
-            }
-            s.push('\n');
-            for j in 0..cmp.t.len() {
-                s.push_str(&format!("{}", cmp.t[j]));
-                for v in cmp.x[j]
+        Format::Csv => run_csv(
+            &names,
+            &inputs,
+            (0..cmp.t.len()).map(|j| {
+                let row = cmp.x[j]
                     .iter()
                     .chain(cmp.z_of_x[j].iter())
-                    .chain(cmp.z_model[j].iter())
-                    .chain(cmp.u[j].iter())
-                {
-                    s.push_str(&format!(",{v}"));
-                }
-                s.push('\n');
-            }
-            s
-        }
+                    .chain(cmp.z_model[j].iter());
+                (cmp.t[j], row.chain(cmp.u[j].iter()).copied().collect())
+            }),
+        ),
         _ => {
             let last: Vec<f64> = cmp
                 .x
@@ -208,15 +193,12 @@ pub fn run(o: &SimulateOpts<'_>, sys: &ControlAffine) -> Result<String> {
             let peak_u: Vec<f64> = (0..m)
                 .map(|i| cmp.u.iter().fold(0.0f64, |p, u| p.max(u[i].abs())))
                 .collect();
-            let z_scale = cmp.z_model.iter().fold(1.0f64, |p, z| p.max(z.amax()));
-            let follows = cmp.max_deviation <= FOLLOW_RTOL * z_scale;
-            let warning = (!follows && stop.is_none()).then(|| {
-                format!(
-                    "the closed loop does not follow its linear model: max |T(x) - z| = {:.3e} exceeds {FOLLOW_RTOL:e} x max |z| = {:.3e}; tighten the integrator or check the start against the singular set of the decoupling matrix",
-                    cmp.max_deviation,
-                    FOLLOW_RTOL * z_scale
-                )
-            });
+            let (follows, warning) = follow_check(
+                cmp.max_deviation,
+                &cmp.z_model,
+                stop.is_some(),
+                "the decoupling matrix",
+            );
             if let Some(w) = &warning {
                 eprintln!("brunovsky: warning: {w}");
             }
@@ -242,8 +224,8 @@ pub fn run(o: &SimulateOpts<'_>, sys: &ControlAffine) -> Result<String> {
                     "inputs": inputs,
                     "follows_linear_model": follows,
                     "warning": warning,
-                    "stats": { "steps": cmp.stats_plant.steps, "rejected": cmp.stats_plant.rejected, "rhs_evals": cmp.stats_plant.rhs_evals },
-                    "stats_linear_model": { "steps": cmp.stats_model.steps, "rejected": cmp.stats_model.rejected, "rhs_evals": cmp.stats_model.rhs_evals },
+                    "stats": stats_json(&cmp.stats_plant),
+                    "stats_linear_model": stats_json(&cmp.stats_model),
                 });
                 serde_json::to_string_pretty(&v).unwrap_or_default() + "\n"
             } else {
