@@ -1040,7 +1040,7 @@ g = ["0", "1"]
     let sys = sys_of(text);
     let e = relative_degree(&sys, &sys.outputs()[0], None, RankTolerance::default()).unwrap_err();
     assert!(
-        matches!(&e, LieError::NoRelativeDegree { output, n: 2 } if output == "x1"),
+        matches!(&e, LieError::NoRelativeDegree { output, n: 2, .. } if output == "x1"),
         "{e:?}"
     );
     names(&e.to_string(), &["`x1`", "no relative degree"]);

@@ -433,6 +433,8 @@ pub fn json_of(d: &Derivation) -> Value {
         sc.and_then(|sc| sc.certificate.as_ref()).map(certificate_json)
     };
     v["method_label"] = json!(lin.method.label());
+    v["domain"] = domain_json(&lin.domain);
+    v["no_relative_degree"] = json!(d.no_relative_degree);
     v["singular_set_certificate"] = json!(cert(lin.det_scan.as_ref()));
     v["distribution_certificate"] = json!(cert(lin.distribution_scan.as_ref()));
     v["relative_degree_certificate"] = json!(cert(
@@ -1013,6 +1015,7 @@ impl MimoPart {
         v["input_state_method"] = json!(r.method.to_string());
         v["input_state_generic_method"] = json!(r.generic_method.to_string());
         v["input_state_reasons"] = json!(r.reasons);
+        v["input_state_domain"] = domain_json(&r.domain);
         v["input_state_failing_points"] = json!(
             r.failing_points
                 .iter()
@@ -1257,4 +1260,29 @@ impl MimoPart {
         }
         s
     }
+}
+
+/// The domain conditions of a system on the box, for JSON: `holds_on_box`, and per condition the
+/// requirement, where it comes from and its status (`holds` with the method, `on_parameters`,
+/// `fails` with sampled points, `not_excluded`).
+fn domain_json(d: &brunovsky_lie::DomainReport) -> Value {
+    use brunovsky_lie::DomainStatus;
+    json!({
+        "holds_on_box": d.holds_on_box(),
+        "conditions": d.conditions.iter().map(|c| {
+            let (status, extra) = match &c.status {
+                DomainStatus::Holds { method } => ("holds", json!({"method": method.to_string()})),
+                DomainStatus::OnParameters => ("on_parameters", json!({})),
+                DomainStatus::Fails { points, count, of } => ("fails", json!({"points": points, "count": count, "of": of})),
+                DomainStatus::NotExcluded { boxes } => ("not_excluded", json!({"boxes": boxes})),
+            };
+            json!({
+                "requirement": c.requirement(),
+                "term": c.term.to_text(),
+                "entry": c.entry,
+                "status": status,
+                "detail": extra,
+            })
+        }).collect::<Vec<_>>(),
+    })
 }

@@ -29,6 +29,9 @@ pub fn run(system: &str, region_box: Option<&str>, input: Option<&str>, format: 
         Some(text) => args::vector_n("--input", text, sys.m())?,
         None => vec![0.0; sys.m()],
     };
+    // a model undefined everywhere (a zero denominator for the parameter values) or on the whole
+    // box has no equilibria to find: say so before searching
+    brunovsky_lie::check_domain(&sys, &brunovsky_lie::Region::new(bounds.clone())?)?;
     let search_box = SearchBox::new(bounds)?;
     let report = find_equilibria(&sys, &u, &search_box, &EquilibriumSearch::default())?;
     let cert = certify_equilibria(&sys, &u, &search_box, &CertifyOptions::default())?;

@@ -71,6 +71,9 @@ pub struct Derivation {
     pub output_check: Option<OutputCheck>,
     /// Its relative degree over the region.
     pub relative_degree: Option<RelativeDegree>,
+    /// When the output has no relative degree ($L_g L_f^k h \equiv 0$ for $k < n$, hence for every
+    /// $k$): the statement, with the method of its zero tests (`relative_degree` is then `None`).
+    pub no_relative_degree: Option<String>,
     /// The tuple, when the relative degree is $n$.
     pub tuple: Option<FeedbackLinearization>,
     /// The symbolic check of the normal form.
@@ -105,12 +108,19 @@ impl Derivation {
             .cloned()
             .or_else(|| sys.outputs.first().cloned())
             .or_else(|| search.found.first().map(|c| c.lambda.clone()));
+        let mut no_relative_degree = None;
         let (output_check, rd) = match &output {
             Some(h) => {
                 let oc = check_linearizing_output(sys, h)?;
                 let rd = match relative_degree(sys, h, Some(region), tol) {
                     Ok(rd) => Some(rd),
-                    Err(LieError::NoRelativeDegree { .. }) => None,
+                    Err(LieError::NoRelativeDegree { n, method, .. }) => {
+                        no_relative_degree = Some(format!(
+                            "the output has no relative degree: L_g L_f^k h = 0 for every k ({method}: zero for k = 0..{}, hence for every k, since a relative degree cannot exceed n = {n}); the input never reaches the output",
+                            n - 1
+                        ));
+                        None
+                    }
                     Err(e) => return Err(e),
                 };
                 (Some(oc), rd)
@@ -134,6 +144,7 @@ impl Derivation {
             output,
             output_check,
             relative_degree: rd,
+            no_relative_degree,
             tuple,
             normal_form,
             round_trip,
@@ -191,18 +202,32 @@ impl Derivation {
                 );
             }
         }
-        push(
-            &mut s,
-            format!(
-                "rank M = n generically: {} ({}); det M depends on x: {}; rank-deficient sample points: {} of {}{}",
-                c.full_rank,
-                c.method,
-                c.det_depends_on_states,
-                c.region.deficient_count,
-                c.region.points,
-                settled_text(c.region.settled, "rank n at every point")
-            ),
-        );
+        if c.full_rank {
+            push(
+                &mut s,
+                format!(
+                    "rank M = n generically: true ({}); det M depends on x: {}; rank-deficient sample points: {} of {}{}",
+                    c.method,
+                    c.det_depends_on_states,
+                    c.region.deficient_count,
+                    c.region.points,
+                    settled_text(c.region.settled, "rank n at every point")
+                ),
+            );
+        } else {
+            // rank M < n identically: every point is rank-deficient; the sample only shows the rank
+            push(
+                &mut s,
+                format!(
+                    "rank M = n generically: false ({}): rank M = {} < n = {} at every point; the sample ({} points) shows rank at most {}",
+                    c.method,
+                    c.region.generic_rank,
+                    sys.n(),
+                    c.region.points,
+                    c.region.max_rank
+                ),
+            );
+        }
         for p in c.region.deficient.iter().take(LISTED) {
             push(
                 &mut s,
@@ -329,6 +354,11 @@ impl Derivation {
                     oc.works
                 ),
             );
+        }
+        if let Some(why) = &self.no_relative_degree {
+            push(&mut s, String::new());
+            push(&mut s, "-- relative degree".into());
+            push(&mut s, why.clone());
         }
         if let Some(rd) = &self.relative_degree {
             push(&mut s, String::new());
@@ -571,6 +601,12 @@ impl Derivation {
         }
         if let Some(h) = &self.output {
             line(&mut s, format!("\\lambda(x) &= {}", h.to_latex()));
+        }
+        if self.no_relative_degree.is_some() {
+            line(
+                &mut s,
+                "&\\text{no relative degree: } L_g L_f^k h = 0 \\text{ for every } k".to_string(),
+            );
         }
         if let Some(rd) = &self.relative_degree {
             for (k, z) in rd.lg_lf.iter().enumerate() {

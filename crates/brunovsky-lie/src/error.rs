@@ -46,6 +46,41 @@ pub enum LieError {
         /// Its value.
         value: f64,
     },
+    /// The model is undefined everywhere for its parameter values: a state-free domain condition
+    /// fails (a denominator that is 0, the logarithm or fractional power of a non-positive constant).
+    /// No verdict exists.
+    #[error(
+        "the model is undefined everywhere: {entry} contains {term}, which {what}; with {params} that is {value}, so f and g are defined nowhere and there is no verdict (valid: {valid})"
+    )]
+    UndefinedModel {
+        /// Where it occurs: `f[3] (x3')`, `g[1]`, `output 1`.
+        entry: String,
+        /// The sub-expression, as written.
+        term: String,
+        /// What the sub-expression does (`divides by L`).
+        what: String,
+        /// The value of the condition's function for the parameter values (`0`).
+        value: String,
+        /// The parameter values that make it fail (`L = 0`).
+        params: String,
+        /// What would be valid.
+        valid: String,
+    },
+    /// The model is undefined on the whole region: a domain condition fails at every sampled point
+    /// and holds nowhere on the box.
+    #[error(
+        "the model is undefined on the whole region ({region}): {entry} contains {term}, which needs {requirement}; choose a region where it holds"
+    )]
+    UndefinedOnRegion {
+        /// Where it occurs.
+        entry: String,
+        /// The sub-expression, as written.
+        term: String,
+        /// The condition that fails (`x1 > 0`).
+        requirement: String,
+        /// The region.
+        region: String,
+    },
     /// A parameter is needed as a number (numeric evaluation, compilation) but is symbolic.
     #[error("parameters {names:?} are symbolic; {what} needs every parameter bound to a number")]
     UnboundParameters {
@@ -88,13 +123,15 @@ pub enum LieError {
     },
     /// The relative degree is not defined: `L_g L_f^k h` vanishes identically for every `k < n`.
     #[error(
-        "output `{output}` has no relative degree: L_g L_f^k h vanishes identically for k = 0..{n} (the input never reaches the output)"
+        "output `{output}` has no relative degree: L_g L_f^k h = 0 for every k ({method}: zero for k = 0..n-1, hence for every k, since a relative degree cannot exceed n = {n}): the input never reaches the output"
     )]
     NoRelativeDegree {
         /// The output.
         output: String,
         /// The state dimension.
         n: usize,
+        /// How the zero tests of $L_g L_f^k h$, $k < n$, were decided.
+        method: crate::Method,
     },
     /// Full-state feedback linearization needs relative degree `n`.
     #[error(

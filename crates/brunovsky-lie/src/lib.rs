@@ -45,6 +45,7 @@ mod compiled;
 mod controllability;
 mod derivation;
 mod distribution;
+mod domain;
 mod dynamic_extension;
 mod error;
 mod inverse;
@@ -74,6 +75,7 @@ pub use distribution::{
     Bracket, Distribution, InvolutivityFailure, InvolutivityReport, MAX_LISTED_POINTS, RegionRank,
     SETTLE_MARGIN, SETTLE_MAX_BOXES, Settled, SymbolicRank, symbolic_rank,
 };
+pub use domain::{DomainCondition, DomainKind, DomainReport, DomainStatus, MAX_DOMAIN_POINTS, check_domain};
 pub use dynamic_extension::{
     DynamicExtension, ExtensionStep, MAX_EXTENSION_STEPS, MimoZeroDynamics, dynamic_extension,
 };

@@ -10,6 +10,7 @@
 
 use crate::controllability::{ControllabilityReport, controllability};
 use crate::distribution::{Distribution, InvolutivityReport};
+use crate::domain::{DomainReport, DomainStatus, check_domain};
 use crate::numeric::RankTolerance;
 use crate::region::Region;
 use crate::singular::{SingularSetScan, scan};
@@ -114,6 +115,9 @@ pub struct LinearizabilityReport {
     /// The scan of $\Delta$'s rank witness minor (`None` when $\Delta$ has a
     /// non-zero maximal minor free of the states, or no fields).
     pub distribution_scan: Option<SingularSetScan>,
+    /// Where $f$ and $g$ are defined and analytic on the box ([`check_domain`]): an unconditional
+    /// [`Verdict::Linearizable`] needs every domain condition to hold on the whole box.
+    pub domain: DomainReport,
 }
 
 impl LinearizabilityReport {
@@ -165,6 +169,8 @@ pub fn check_linearizability(
         });
     }
     let n = sys.n();
+    // where f and g are defined: a model undefined everywhere (or on the whole box) has no verdict
+    let domain = check_domain(sys, region)?;
     let ctrl = controllability(sys, region, tol)?;
     let d_fields: Vec<_> = ctrl.columns[..n - 1].to_vec();
     let dist = Distribution::new(sys, d_fields)?;
@@ -359,7 +365,16 @@ pub fn check_linearizability(
     let det_free =
         (ctrl.det_bound.as_ref().is_some_and(&state_free) && ctrl.method.is_exact()) || det_certified;
     let dist_excluded = dist_free || witness.as_ref().is_none_or(&state_free) || dist_certified;
-    let singular_set_excluded = generic_ok && det_free && dist_excluded;
+    let domain_ok = domain.holds_on_box();
+    for x in domain.failing_points() {
+        if !failing.iter().any(|p: &FailingPoint| p.x == x) {
+            failing.push(FailingPoint {
+                x,
+                reason: FailReason::Undefined,
+            });
+        }
+    }
+    let singular_set_excluded = generic_ok && det_free && dist_excluded && domain_ok;
     let certified_boxes: usize = det_scan
         .iter()
         .chain(&distribution_scan)
@@ -371,7 +386,11 @@ pub fn check_linearizability(
         || det_scan.as_ref().is_some_and(SingularSetScan::meets_region)
         || distribution_scan
             .as_ref()
-            .is_some_and(SingularSetScan::meets_region);
+            .is_some_and(SingularSetScan::meets_region)
+        || domain
+            .conditions
+            .iter()
+            .any(|c| matches!(c.status, DomainStatus::Fails { .. }));
     let verdict = if !generic_ok {
         Verdict::NotLinearizable
     } else if singular_set_excluded && failing.is_empty() {
@@ -379,6 +398,7 @@ pub fn check_linearizability(
     } else {
         Verdict::LinearizableAwayFromSingularSet
     };
+    reasons.extend(domain.summary_lines());
     if generic_ok {
         if let Some(sc) = &det_scan
             && sc.depends_on_states
@@ -436,11 +456,15 @@ pub fn check_linearizability(
         );
     }
     let method = if by_certificate && verdict != Verdict::NotLinearizable {
-        generic_method.and(Method::Certified {
-            boxes: certified_boxes,
-        })
-    } else if verdict == Verdict::NotLinearizable || singular_set_excluded {
         generic_method
+            .and(Method::Certified {
+                boxes: certified_boxes,
+            })
+            .and(domain.method())
+    } else if verdict == Verdict::NotLinearizable {
+        generic_method
+    } else if singular_set_excluded {
+        generic_method.and(domain.method())
     } else {
         generic_method.and(ctrl.region.method)
     };
@@ -457,6 +481,7 @@ pub fn check_linearizability(
         singular_set_found,
         det_scan,
         distribution_scan,
+        domain,
     })
 }
 

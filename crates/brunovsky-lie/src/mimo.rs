@@ -122,6 +122,9 @@ pub struct MimoLinearizabilityReport {
     pub params: SampledParams,
     /// Human-readable reasons for the verdict, one per line.
     pub reasons: Vec<String>,
+    /// Where $f$ and the $g_j$ are defined and analytic on the box ([`crate::check_domain`]):
+    /// [`Verdict::Linearizable`] needs every domain condition to hold on the whole box.
+    pub domain: crate::DomainReport,
 }
 
 /// The method of a modular rank: exact when full, randomized otherwise.
@@ -213,6 +216,8 @@ pub fn check_mimo_linearizability(
             got: 0,
         });
     }
+    // where f and g are defined: a model undefined everywhere (or on the whole box) has no verdict
+    let domain = crate::check_domain(sys, region)?;
     let sample = region.sample(sys)?;
     // ---- G_i and their generic ranks, grown until rank n or no growth
     let mut table = BracketTable::new(vec![sys.f.clone()], sys.states.clone());
@@ -452,10 +457,12 @@ pub fn check_mimo_linearizability(
             }
         }
     }
+    let domain_ok = domain.holds_on_box();
+    reasons.extend(domain.summary_lines());
     let verdict = if !full || !involutive {
         failing.clear();
         Verdict::NotLinearizable
-    } else if excluded {
+    } else if excluded && domain_ok {
         Verdict::Linearizable
     } else {
         if failing.is_empty() {
@@ -464,11 +471,19 @@ pub fn check_mimo_linearizability(
                     .into(),
             );
         }
+        for x in domain.failing_points() {
+            if !failing.iter().any(|p: &FailingPoint| p.x == x) {
+                failing.push(FailingPoint {
+                    x,
+                    reason: FailReason::Undefined,
+                });
+            }
+        }
         Verdict::LinearizableAwayFromSingularSet
     };
     let method = match verdict {
         Verdict::NotLinearizable => generic_method,
-        Verdict::Linearizable => generic_method.and(excluded_method),
+        Verdict::Linearizable => generic_method.and(excluded_method).and(domain.method()),
         Verdict::LinearizableAwayFromSingularSet => generic_method.and(sample.method()),
     };
     Ok(MimoLinearizabilityReport {
@@ -482,6 +497,7 @@ pub fn check_mimo_linearizability(
         points: sample.points.len(),
         params: SampledParams::from(&sample),
         reasons,
+        domain,
     })
 }
 

@@ -127,6 +127,7 @@ pub fn relative_degree(
         return Err(LieError::NoRelativeDegree {
             output: h.to_string(),
             n,
+            method,
         });
     };
     let lf: Vec<Expr> = (0..=r).map(|k| chain.lf(k).clone()).collect();
@@ -269,6 +270,7 @@ pub fn vector_relative_degree(
             return Err(LieError::NoRelativeDegree {
                 output: h.to_string(),
                 n,
+                method,
             });
         };
         r.push(ri);
