@@ -143,3 +143,22 @@ fn an_uncontrollable_system_says_one_thing_about_its_rank() {
         "{v}"
     );
 }
+
+#[test]
+fn verdict_lines_name_long_expressions_by_size() {
+    // det M and the involutivity minor of this system print in thousands of characters: the
+    // verdict's reasons name them by their size
+    let t = text(&["analyze", &path("long_det.toml")]);
+    let verdict = t
+        .split("\nverdict:")
+        .nth(1)
+        .and_then(|s| s.split("\n-- ").next())
+        .expect("a verdict section");
+    let longest = verdict.lines().map(|l| l.chars().count()).max().unwrap_or(0);
+    assert!(
+        longest < 700,
+        "a verdict line of {longest} characters:\n{verdict}"
+    );
+    assert!(verdict.contains("DAG nodes>"), "{verdict}");
+    assert!(verdict.len() > brunovsky_lie::VERDICT_EXPR_CHARS);
+}

@@ -86,7 +86,7 @@ pub use lie::{
     lie_bracket, lie_derivative,
 };
 pub use linearizability::{FailReason, FailingPoint, LinearizabilityReport, Verdict, check_linearizability};
-pub use method::{Method, ZeroCheck};
+pub use method::{Method, VERDICT_EXPR_CHARS, ZeroCheck};
 pub use mimo::{GDistribution, MimoLinearizabilityReport, check_mimo_linearizability, indices_from_ranks};
 pub use mimo_tuple::{
     MimoCandidate, MimoLinearization, MimoNormalFormCheck, MimoOutputSearch, SingularSet, brunovsky_chains,

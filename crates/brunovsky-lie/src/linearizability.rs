@@ -11,6 +11,7 @@
 use crate::controllability::{ControllabilityReport, controllability};
 use crate::distribution::{Distribution, InvolutivityReport};
 use crate::domain::{DomainReport, DomainStatus, check_domain};
+use crate::method::brief;
 use crate::numeric::RankTolerance;
 use crate::region::Region;
 use crate::singular::{SingularSetScan, scan};
@@ -214,20 +215,28 @@ pub fn check_linearizability(
     if !ctrl.full_rank {
         reasons.push(match &ctrl.det {
             Some(d) if ctrl.det_zero_for_values => format!(
-                "det M = {d} vanishes for the system's parameter values ({}): rank M < n = {n} everywhere ({})",
+                "det M = {} vanishes for the system's parameter values ({}): rank M < n = {n} everywhere ({})",
+                brief(d),
                 values_text(sys),
                 ctrl.method
             ),
             Some(d) => format!(
-                "det M = {d} vanishes identically: rank M < n = {n} everywhere ({})",
+                "det M = {} vanishes identically: rank M < n = {n} everywhere ({})",
+                brief(d),
                 ctrl.method
             ),
             None => format!("rank M < n = {n} generically ({})", ctrl.method),
         });
     } else {
         let det = match (&ctrl.det, &ctrl.det_bound) {
-            (Some(d), Some(b)) if b != d => format!("det M = {d} = {b} for the system's parameter values"),
-            (Some(d), _) => format!("det M = {d}"),
+            (Some(d), Some(b)) if b != d => {
+                format!(
+                    "det M = {} = {} for the system's parameter values",
+                    brief(d),
+                    brief(b)
+                )
+            }
+            (Some(d), _) => format!("det M = {}", brief(d)),
             _ => String::new(),
         };
         if ctrl.det_depends_on_states {
@@ -253,7 +262,12 @@ pub fn check_linearizability(
         let w = inv
             .witness
             .as_ref()
-            .map(|(i, j, m)| format!("; the minor with [v{i}, v{j}] is {m}, not identically zero"))
+            .map(|(i, j, m)| {
+                format!(
+                    "; the minor with [v{i}, v{j}] is {}, not identically zero",
+                    brief(m)
+                )
+            })
             .unwrap_or_default();
         reasons.push(format!(
             "span{{g, ..., ad_f^{} g}} is not involutive ({}{w}); a bracket leaves it at {} of {} sampled points",
@@ -424,9 +438,10 @@ pub fn check_linearizability(
                 .any(|p| d.depends_on(p) && symbolic_params.contains(&p.name()))
         {
             reasons.push(format!(
-                "with symbolic parameters ({}): valid for the parameter values where det M = {d} is not zero \
+                "with symbolic parameters ({}): valid for the parameter values where det M = {} is not zero \
                  (a condition on the parameters, not checked)",
-                symbolic_params.join(", ")
+                symbolic_params.join(", "),
+                brief(d)
             ));
         }
         if !singular_set_excluded && !singular_set_found {

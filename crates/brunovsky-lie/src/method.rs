@@ -163,3 +163,18 @@ pub(crate) fn method_of(m: &ZeroMethod) -> Method {
         },
     }
 }
+
+/// Expressions longer than this (characters of text) are named by their size in the one-line
+/// reasons of a verdict; the whole expression is in its own section of the derivation and in
+/// the JSON output.
+pub const VERDICT_EXPR_CHARS: usize = 200;
+
+/// `e` as text when it prints in at most [`VERDICT_EXPR_CHARS`] characters, else
+/// `<N DAG nodes>` (for the one-line reasons of a verdict).
+pub(crate) fn brief(e: &brunovsky_sym::Expr) -> String {
+    if e.node_count_exceeds(VERDICT_EXPR_CHARS) || brunovsky_sym::text_exceeds(e, VERDICT_EXPR_CHARS) {
+        format!("<{} DAG nodes>", e.node_count())
+    } else {
+        e.to_text()
+    }
+}

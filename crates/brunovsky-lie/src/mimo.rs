@@ -506,11 +506,7 @@ pub fn check_mimo_linearizability(
 pub const CERTIFY_NODE_LIMIT: usize = 20_000;
 
 fn show(e: &Expr) -> String {
-    if e.node_count_exceeds(200) || brunovsky_sym::text_exceeds(e, 200) {
-        format!("<{} DAG nodes>", e.node_count())
-    } else {
-        e.to_text()
-    }
+    crate::method::brief(e)
 }
 
 fn distributions_last_index(ranks: &[usize]) -> usize {

@@ -124,13 +124,19 @@ impl SingularSetScan {
         if self.excluded {
             return format!(
                 "{name} = {} is free of the states: its singular set is empty",
-                self.expr
+                crate::method::brief(&self.expr)
             );
         }
         if !self.depends_on_states {
-            return format!("{name} = {} vanishes identically", self.expr);
+            return format!(
+                "{name} = {} vanishes identically",
+                crate::method::brief(&self.expr)
+            );
         }
-        let mut s = format!("{name} = {} depends on the states", self.expr);
+        let mut s = format!(
+            "{name} = {} depends on the states",
+            crate::method::brief(&self.expr)
+        );
         if let Some((a, b)) = &self.sign_change {
             s.push_str(&format!(
                 "; it changes sign between sample points {} and {}, so {{{name} = 0}} cuts the region",
