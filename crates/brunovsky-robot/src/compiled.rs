@@ -1,13 +1,15 @@
 //! The symbolic model compiled to straight-line numeric programs (brunovsky-sym's
 //! [`FastProgram`]: native code where available, the interpreter otherwise).
 //!
-//! Five programs, each computing its shared subexpressions once:
+//! Six programs, each computing its shared subexpressions once:
 //! - kinematics $q \mapsto (T_e, J)$ (12 + 6n outputs: the top three rows of $T_e$ row-major,
 //!   then $J$ row-major);
 //! - the analytic Jacobian $q \mapsto J_a$;
 //! - the link frames $q \mapsto (T_1, \dots, T_n)$;
 //! - dynamics $(q, \dot q) \mapsto (M, C, G)$ ($2n^2 + n$ outputs);
-//! - inverse dynamics $(q, \dot q, \ddot q) \mapsto \tau$ (the symbolic RNEA).
+//! - inverse dynamics $(q, \dot q, \ddot q) \mapsto \tau$ (the symbolic RNEA);
+//! - forward dynamics $(q, \dot q, \tau) \mapsto \ddot q$ (the symbolic articulated-body
+//!   algorithm).
 //!
 //! Evaluation allocates nothing: every method writes into caller storage and uses the scratch of
 //! a [`Workspace`] (one per thread).
@@ -29,6 +31,7 @@ pub struct CompiledModel {
     frames: FastProgram,
     dynamics: FastProgram,
     inverse: FastProgram,
+    forward: FastProgram,
     /// Wall time spent compiling (lowering and native code generation).
     pub compile_time: Duration,
 }
@@ -43,6 +46,7 @@ pub struct Workspace {
     s_frames: Vec<f64>,
     s_dyn: Vec<f64>,
     s_inv: Vec<f64>,
+    s_fwd: Vec<f64>,
 }
 
 fn fast(exprs: &[Expr], inputs: &[Symbol]) -> Result<FastProgram, RobotError> {
@@ -61,6 +65,7 @@ impl CompiledModel {
         let q = model.q.clone();
         let qqd: Vec<Symbol> = model.q.iter().chain(&model.qd).cloned().collect();
         let all: Vec<Symbol> = qqd.iter().chain(&model.qdd).cloned().collect();
+        let fwd_in: Vec<Symbol> = qqd.iter().chain(&model.tau_in).cloned().collect();
         let mut kin = model.end_effector.entries();
         kin.extend(model.jacobian.iter().flatten().cloned());
         let ana: Vec<Expr> = model.analytic_jacobian.iter().flatten().cloned().collect();
@@ -75,6 +80,7 @@ impl CompiledModel {
             frames: fast(&frames, &q)?,
             dynamics: fast(&dynamics, &qqd)?,
             inverse: fast(&model.tau, &all)?,
+            forward: fast(&model.forward, &fwd_in)?,
             compile_time: Duration::ZERO,
         };
         Ok(CompiledModel {
@@ -88,27 +94,29 @@ impl CompiledModel {
         self.n
     }
 
-    /// Instruction counts of the five programs: kinematics, analytic Jacobian, frames, dynamics,
-    /// inverse dynamics.
-    pub fn op_counts(&self) -> [usize; 5] {
+    /// Instruction counts of the six programs: kinematics, analytic Jacobian, frames, dynamics,
+    /// inverse dynamics, forward dynamics.
+    pub fn op_counts(&self) -> [usize; 6] {
         [
             self.kinematics.program().n_ops(),
             self.analytic.program().n_ops(),
             self.frames.program().n_ops(),
             self.dynamics.program().n_ops(),
             self.inverse.program().n_ops(),
+            self.forward.program().n_ops(),
         ]
     }
 
-    /// The backends the five programs run on (native code unless the host or a program is not
+    /// The backends the six programs run on (native code unless the host or a program is not
     /// supported by the JIT), in the order of [`CompiledModel::op_counts`].
-    pub fn backends(&self) -> [brunovsky_sym::Backend; 5] {
+    pub fn backends(&self) -> [brunovsky_sym::Backend; 6] {
         [
             self.kinematics.backend(),
             self.analytic.backend(),
             self.frames.backend(),
             self.dynamics.backend(),
             self.inverse.backend(),
+            self.forward.backend(),
         ]
     }
 
@@ -123,6 +131,7 @@ impl CompiledModel {
             s_frames: vec![0.0; self.frames.scratch_len()],
             s_dyn: vec![0.0; self.dynamics.scratch_len()],
             s_inv: vec![0.0; self.inverse.scratch_len()],
+            s_fwd: vec![0.0; self.forward.scratch_len()],
         }
     }
 
@@ -273,5 +282,25 @@ impl CompiledModel {
         ws.input[n..2 * n].copy_from_slice(qd);
         ws.input[2 * n..3 * n].copy_from_slice(qdd);
         self.inverse.eval(&ws.input, &mut ws.s_inv, tau);
+    }
+
+    /// Forward dynamics $\ddot q = M(q)^{-1}(\tau - C(q,\dot q)\dot q - G(q))$ into `qdd`, the
+    /// exact inverse of [`CompiledModel::inverse_dynamics`] (armature included, no friction:
+    /// pass $\tau - F(\dot q)$ with [`crate::Robot::friction`] to include it). The program is the
+    /// articulated-body algorithm on expressions, compiled.
+    ///
+    /// # Panics
+    /// On wrong lengths.
+    #[track_caller]
+    pub fn forward_dynamics(&self, ws: &mut Workspace, q: &[f64], qd: &[f64], tau: &[f64], qdd: &mut [f64]) {
+        let n = self.n;
+        self.check("q", q);
+        self.check("qd", qd);
+        self.check("tau", tau);
+        self.check("qdd", qdd);
+        ws.input[..n].copy_from_slice(q);
+        ws.input[n..2 * n].copy_from_slice(qd);
+        ws.input[2 * n..3 * n].copy_from_slice(tau);
+        self.forward.eval(&ws.input, &mut ws.s_fwd, qdd);
     }
 }

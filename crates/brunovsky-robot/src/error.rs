@@ -17,6 +17,15 @@ pub enum RobotError {
         /// What is wrong, naming the key, the value and what is valid.
         message: String,
     },
+    /// A URDF file is malformed or describes what this crate does not model (a refused joint
+    /// type, a branching tree), naming the joints and links.
+    #[error("{origin}: {message}")]
+    Urdf {
+        /// The file name (or `<text>` for a string).
+        origin: String,
+        /// What is wrong, naming the joint and its links.
+        message: String,
+    },
     /// The file could not be read.
     #[error("{path}: {source}")]
     Io {

@@ -39,7 +39,7 @@ use serde::de::{self, Visitor};
 use toml::Spanned;
 
 use crate::RobotError;
-use crate::robot::{DhConvention, Inertia, Joint, JointType, Robot, Tool};
+use crate::robot::{DhConvention, Geometry, Inertia, Joint, JointType, Robot, Tool, dh_placements};
 
 /// A number, or a string holding a constant expression with `pi`.
 #[derive(Debug, Clone, Copy)]
@@ -189,16 +189,24 @@ impl Cx<'_> {
 }
 
 impl Robot {
-    /// Reads a robot file from disk (see [`Robot::parse`]).
+    /// Reads a robot file from disk: a `.urdf` file with [`Robot::parse_urdf`], anything else
+    /// as a TOML robot file with [`Robot::parse`].
     ///
     /// # Errors
-    /// [`RobotError::Io`] when the file cannot be read, else as [`Robot::parse`].
+    /// [`RobotError::Io`] when the file cannot be read, else as [`Robot::parse`] or
+    /// [`Robot::parse_urdf`].
     pub fn load(path: impl AsRef<Path>) -> Result<Robot, RobotError> {
         let path = path.as_ref();
         let src = std::fs::read_to_string(path).map_err(|source| RobotError::Io {
             path: path.display().to_string(),
             source,
         })?;
+        let urdf = path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("urdf"));
+        if urdf {
+            return Robot::parse_urdf(&src, &path.display().to_string());
+        }
         Robot::parse(&src, &path.display().to_string())
     }
 
@@ -228,6 +236,10 @@ impl Robot {
                 "`joint` is empty; expected at least one [[joint]] table".into(),
             ));
         }
+        let convention = match doc.convention {
+            ConventionDoc::Standard => DhConvention::Standard,
+            ConventionDoc::Modified => DhConvention::Modified,
+        };
         let mut joints = Vec::new();
         for (k, j) in doc.joint.into_inner().into_iter().enumerate() {
             let n = k + 1;
@@ -287,7 +299,12 @@ impl Robot {
                 xz: idoc.xz.map_or(0.0, |v| v.0),
             };
             check_inertia(&inertia).map_err(|why| cx.err(ispan, format!("joint {n}: `inertia` {why}")))?;
+            let (placement, axis, frame) = dh_placements(convention, j.a.0, j.alpha.0, j.d.0, j.theta.0);
             joints.push(Joint {
+                name: format!("joint {n}"),
+                placement,
+                axis,
+                frame,
                 kind: match j.kind {
                     JointTypeDoc::Revolute => JointType::Revolute,
                     JointTypeDoc::Prismatic => JointType::Prismatic,
@@ -309,10 +326,7 @@ impl Robot {
         Ok(Robot {
             name: doc.name,
             source: doc.source,
-            convention: match doc.convention {
-                ConventionDoc::Standard => DhConvention::Standard,
-                ConventionDoc::Modified => DhConvention::Modified,
-            },
+            geometry: Geometry::Dh(convention),
             joints,
             gravity: doc.gravity.map_or([0.0, 0.0, -9.81], |g| g.map(|v| v.0)),
             tool: doc.tool.map(|t| Tool {

@@ -40,7 +40,9 @@ pub mod flexible;
 pub mod ik;
 pub mod rnea;
 pub mod robot;
+pub mod spatial;
 pub mod symbolic;
+pub mod urdf;
 
 use std::time::{Duration, Instant};
 
@@ -48,8 +50,8 @@ use nalgebra::{DMatrix, DVector, Matrix4};
 
 pub use compiled::{CompiledModel, Workspace};
 pub use error::RobotError;
-pub use rnea::rnea;
-pub use robot::{DhConvention, Inertia, Joint, JointType, Robot, Tool};
+pub use rnea::{aba, rnea};
+pub use robot::{DhConvention, Geometry, Inertia, Joint, JointType, Robot, Tool};
 pub use symbolic::{Frame, ModelOptions, SymbolicModel};
 
 /// A robot with its symbolic model and the compiled programs.

@@ -19,15 +19,41 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use crate::robot::{DhConvention, JointType, Robot};
+use crate::robot::{DhConvention, Geometry, JointType, Robot};
 
 /// Inverse dynamics by the recursive Newton–Euler algorithm (no friction; see
 /// [`Robot::friction`]): $\tau = M(q)\ddot q + C(q,\dot q)\dot q + G(q)$, with gravity
-/// `gravity` (pass `robot.gravity`, or zeros for none).
+/// `gravity` (pass `robot.gravity`, or zeros for none). A DH robot runs the DH recursion above
+/// (independent of [`crate::spatial`], which the symbolic model uses); a URDF robot runs
+/// [`crate::spatial::rnea`] in `f64`.
 ///
 /// # Panics
 /// If `q`, `qd` or `qdd` does not have `robot.dof()` entries.
 pub fn rnea(robot: &Robot, q: &[f64], qd: &[f64], qdd: &[f64], gravity: [f64; 3]) -> Vec<f64> {
+    match robot.geometry {
+        Geometry::Dh(convention) => rnea_dh(robot, convention, q, qd, qdd, gravity),
+        Geometry::Urdf => crate::spatial::rnea(&robot.chain(true), q, qd, qdd, gravity),
+    }
+}
+
+/// Forward dynamics $\ddot q = M^{-1}(\tau - C\dot q - G)$ by the articulated-body algorithm in
+/// `f64` ([`crate::spatial::aba`]; armature included, no friction: pass
+/// $\tau - F(\dot q)$ from [`Robot::friction`] to include it).
+///
+/// # Panics
+/// If `q`, `qd` or `tau` does not have `robot.dof()` entries.
+pub fn aba(robot: &Robot, q: &[f64], qd: &[f64], tau: &[f64], gravity: [f64; 3]) -> Vec<f64> {
+    crate::spatial::aba(&robot.chain(true), q, qd, tau, gravity)
+}
+
+fn rnea_dh(
+    robot: &Robot,
+    convention: DhConvention,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+    gravity: [f64; 3],
+) -> Vec<f64> {
     let n = robot.dof();
     assert!(
         q.len() == n && qd.len() == n && qdd.len() == n,
@@ -37,7 +63,7 @@ pub fn rnea(robot: &Robot, q: &[f64], qd: &[f64], qdd: &[f64], gravity: [f64; 3]
     let mut rot = Vec::with_capacity(n);
     let mut pos = Vec::with_capacity(n);
     for (i, &qi) in q.iter().enumerate() {
-        let (r, p) = robot.link_transform(i, qi);
+        let (r, p) = robot.dh_transform(convention, i, qi);
         rot.push(r);
         pos.push(p);
     }
@@ -52,7 +78,7 @@ pub fn rnea(robot: &Robot, q: &[f64], qd: &[f64], qdd: &[f64], gravity: [f64; 3]
         let j = &robot.joints[i];
         let rt = rot[i].transpose();
         let revolute = j.kind == JointType::Revolute;
-        match robot.convention {
+        match convention {
             DhConvention::Standard => {
                 // joint i about z_{i-1}; expressed in frame i that is R^T e_z
                 let z = rt * ez;
@@ -108,7 +134,7 @@ pub fn rnea(robot: &Robot, q: &[f64], qd: &[f64], qdd: &[f64], gravity: [f64; 3]
         } else {
             (Vector3::zeros(), Vector3::zeros())
         };
-        let (f, m, z) = match robot.convention {
+        let (f, m, z) = match convention {
             DhConvention::Standard => {
                 let pstar = rot[i].transpose() * pos[i];
                 let f = fn_i + f_link[i];

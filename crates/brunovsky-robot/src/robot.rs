@@ -16,6 +16,8 @@
 
 use nalgebra::{Matrix3, Matrix4, Vector3};
 
+use crate::spatial::{Body, Chain, Placement, link_inertia};
+
 /// Which DH convention a robot file uses (see the module documentation).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum DhConvention {
@@ -53,6 +55,15 @@ pub struct Inertia {
 }
 
 impl Inertia {
+    /// The tensor as rows.
+    pub fn rows(&self) -> [[f64; 3]; 3] {
+        [
+            [self.xx, self.xy, self.xz],
+            [self.xy, self.yy, self.yz],
+            [self.xz, self.yz, self.zz],
+        ]
+    }
+
     /// The 3x3 matrix.
     pub fn matrix(&self) -> Matrix3<f64> {
         Matrix3::new(
@@ -62,10 +73,27 @@ impl Inertia {
 }
 
 /// One joint and the link it moves.
+///
+/// The geometry is both a DH row (`a`, `alpha`, `d`, `theta`; zeros for a URDF joint) and, for
+/// every robot, the general form ${}^{i-1}A_i(q_i) = P_i\,J_i(q_i)\,B_i$: the fixed placement
+/// `placement` ($P_i$, from link frame $i-1$ to the joint frame), the joint motion $J_i$ about
+/// (or along) the unit `axis` of the joint frame, and the fixed `frame` ($B_i$, from the joint
+/// frame to link frame $i$, in which `com` and `inertia` are given). For standard DH
+/// $P_i = I$, $B_i = R_z(\theta^0_i) T_z(d_i) T_x(a_i) R_x(\alpha_i)$; for modified DH
+/// $P_i = R_x(\alpha_{i-1}) T_x(a_{i-1})$, $B_i = R_z(\theta^0_i) T_z(d_i)$; for URDF $P_i$ is the
+/// joint's `origin` and $B_i = I$.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Joint {
+    /// The joint's name (`joint 1`, ... for a DH file; the URDF joint name).
+    pub name: String,
     /// Revolute or prismatic.
     pub kind: JointType,
+    /// $P_i$: the joint frame at $q_i = 0$ in link frame $i-1$.
+    pub placement: Placement<f64>,
+    /// The unit joint axis in the joint frame.
+    pub axis: [f64; 3],
+    /// $B_i$: link frame $i$ in the joint frame.
+    pub frame: Placement<f64>,
     /// Link length $a$ (m; $a_{i-1}$ for the modified convention).
     pub a: f64,
     /// Link twist $\alpha$ (rad; $\alpha_{i-1}$ for the modified convention).
@@ -130,15 +158,25 @@ fn rotz(a: f64) -> Matrix3<f64> {
     Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
 }
 
-/// A validated serial-chain arm (read from a robot file by [`Robot::parse`] or [`Robot::load`]).
+/// Where a robot's geometry comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Geometry {
+    /// A DH table in this convention (the joints' `a`, `alpha`, `d`, `theta`).
+    Dh(DhConvention),
+    /// Placements and axes (a URDF file): the joints' `placement`, `axis` and `frame`.
+    Urdf,
+}
+
+/// A validated serial-chain arm (read from a robot file by [`Robot::parse`] or [`Robot::load`],
+/// or from a URDF file by [`Robot::parse_urdf`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Robot {
     /// Display name.
     pub name: String,
     /// Where the parameters come from.
     pub source: String,
-    /// DH convention of the table.
-    pub convention: DhConvention,
+    /// DH table or URDF placements.
+    pub geometry: Geometry,
     /// The joints, base to tip.
     pub joints: Vec<Joint>,
     /// Gravitational acceleration in the base frame (m/s^2), e.g. `[0, 0, -9.81]`.
@@ -168,11 +206,77 @@ impl Robot {
         self.joints.len()
     }
 
-    /// The transform $^{i-1}A_i(q_i)$ of joint `i` (0-based) as rotation and translation.
+    /// The transform $^{i-1}A_i(q_i)$ of joint `i` (0-based) as rotation and translation: the DH
+    /// formula for a DH robot ([`Robot::dh_transform`]), $P_i J_i(q_i) B_i$ otherwise.
     ///
     /// # Panics
     /// If `i >= dof()`.
     pub fn link_transform(&self, i: usize, q: f64) -> (Matrix3<f64>, Vector3<f64>) {
+        match self.geometry {
+            Geometry::Dh(convention) => self.dh_transform(convention, i, q),
+            Geometry::Urdf => self.general_transform(i, q),
+        }
+    }
+
+    /// $P_i J_i(q_i) B_i$ of joint `i` (the general form, any geometry).
+    ///
+    /// # Panics
+    /// If `i >= dof()`.
+    pub fn general_transform(&self, i: usize, q: f64) -> (Matrix3<f64>, Vector3<f64>) {
+        let chain_joint = Chain {
+            bodies: vec![self.body(i, Placement::identity())],
+            gravity: self.gravity,
+        };
+        let x = chain_joint.joint_placement(0, &q).compose(&self.joints[i].frame);
+        (Matrix3::from_fn(|r, c| x.r[r][c]), Vector3::from(x.p))
+    }
+
+    fn body(&self, i: usize, before: Placement<f64>) -> Body {
+        let j = &self.joints[i];
+        Body {
+            kind: j.kind,
+            placement: before.compose(&j.placement),
+            axis: j.axis,
+            inertia: link_inertia(&j.frame, j.mass, j.com, j.inertia.rows()),
+            armature: j.gear * j.gear * j.motor_inertia,
+        }
+    }
+
+    /// The chain of placements, axes and inertias that the spatial recursions run on (see
+    /// [`crate::spatial`]): body $i$'s frame is joint frame $i$, its placement $B_{i-1} P_i$, its
+    /// inertia the link's moved from link frame $i$ by $B_i$; armature $G_i^2 J_{m,i}$ when
+    /// `armature` is set. The end effector is the last joint frame times [`Robot::tip`].
+    pub fn chain(&self, armature: bool) -> Chain {
+        let mut bodies = Vec::with_capacity(self.dof());
+        let mut before = Placement::identity();
+        for i in 0..self.dof() {
+            let mut b = self.body(i, before);
+            if !armature {
+                b.armature = 0.0;
+            }
+            bodies.push(b);
+            before = self.joints[i].frame.clone();
+        }
+        Chain {
+            bodies,
+            gravity: self.gravity,
+        }
+    }
+
+    /// The end effector in the last joint frame: $B_n\,T_\text{tool}$.
+    pub fn tip(&self) -> Placement<f64> {
+        let last = self.joints.last().map_or(Placement::identity(), |j| j.frame.clone());
+        match &self.tool {
+            Some(t) => last.compose(&tool_placement(t)),
+            None => last,
+        }
+    }
+
+    /// The DH transform $^{i-1}A_i(q_i)$ of joint `i` in `convention`.
+    ///
+    /// # Panics
+    /// If `i >= dof()`.
+    pub fn dh_transform(&self, convention: DhConvention, i: usize, q: f64) -> (Matrix3<f64>, Vector3<f64>) {
         let j = &self.joints[i];
         let (theta, d) = match j.kind {
             JointType::Revolute => (q + j.theta, j.d),
@@ -180,7 +284,7 @@ impl Robot {
         };
         let (st, ct) = theta.sin_cos();
         let (ca, sa) = snapped_cos_sin(j.alpha);
-        match self.convention {
+        match convention {
             DhConvention::Standard => (
                 Matrix3::new(ct, -st * ca, st * sa, st, ct * ca, -ct * sa, 0.0, sa, ca),
                 Vector3::new(j.a * ct, j.a * st, d),
@@ -248,5 +352,45 @@ impl Robot {
             .iter()
             .map(|j| j.gear * j.gear * j.motor_inertia)
             .collect()
+    }
+}
+
+fn tool_placement(t: &Tool) -> Placement<f64> {
+    let m = t.matrix();
+    Placement {
+        r: std::array::from_fn(|r| std::array::from_fn(|c| m[(r, c)])),
+        p: [m[(0, 3)], m[(1, 3)], m[(2, 3)]],
+    }
+}
+
+/// The DH row of a joint as $P_i$, axis and $B_i$ (see [`Joint`]), with $\cos$ and $\sin$ of the
+/// fixed angles snapped as [`snapped_cos_sin`] does.
+pub fn dh_placements(
+    convention: DhConvention,
+    a: f64,
+    alpha: f64,
+    d: f64,
+    theta: f64,
+) -> (Placement<f64>, [f64; 3], Placement<f64>) {
+    let (ca, sa) = snapped_cos_sin(alpha);
+    let (ct, st) = snapped_cos_sin(theta);
+    let rz = [[ct, -st, 0.0], [st, ct, 0.0], [0.0, 0.0, 1.0]];
+    let rx = [[1.0, 0.0, 0.0], [0.0, ca, -sa], [0.0, sa, ca]];
+    let eye = Placement::<f64>::identity().r;
+    let pl = |r: [[f64; 3]; 3], p: [f64; 3]| Placement { r, p };
+    match convention {
+        DhConvention::Standard => {
+            // Rz(theta) Tz(d) Tx(a) Rx(alpha)
+            let b = pl(rz, [0.0; 3])
+                .compose(&pl(eye, [0.0, 0.0, d]))
+                .compose(&pl(eye, [a, 0.0, 0.0]))
+                .compose(&pl(rx, [0.0; 3]));
+            (Placement::identity(), [0.0, 0.0, 1.0], b)
+        }
+        DhConvention::Modified => {
+            let p = pl(rx, [0.0; 3]).compose(&pl(eye, [a, 0.0, 0.0]));
+            let b = pl(rz, [0.0; 3]).compose(&pl(eye, [0.0, 0.0, d]));
+            (p, [0.0, 0.0, 1.0], b)
+        }
     }
 }

@@ -9,17 +9,14 @@
 //!   $\dot\vartheta = (R_{11}\omega_y - R_{21}\omega_x)/c$,
 //!   $\dot\psi = \omega_z - R_{31}\dot\varphi$ with $c = \cos\vartheta = \sqrt{R_{11}^2 + R_{21}^2}$
 //!   (singular at $c = 0$).
-//! - **Dynamics (Lagrange from link Jacobians).**
-//!   $M = \sum_i m_i J_{v,i}^T J_{v,i} + J_{\omega,i}^T I_i J_{\omega,i} + \mathrm{diag}(G_j^2 J_{m,j})$
-//!   with $J_{v,i}$ the Jacobian of link $i$'s centre of mass and $J_{\omega,i}$ its angular
-//!   Jacobian in link frame $i$ (so the constant $I_i$ is used as given);
-//!   $G_j = -\sum_i m_i\, g\cdot J_{v,i}^{(j)}$ (column $j$);
-//!   $C_{kj} = \sum_i \Gamma_{ijk}\dot q_i$ with the Christoffel symbols
-//!   $\Gamma_{ijk} = \tfrac12(\partial_i M_{kj} + \partial_j M_{ki} - \partial_k M_{ij})$, so that
-//!   $\dot M - 2C$ is skew-symmetric.
-//! - **Inverse dynamics.** The recursive Newton–Euler algorithm ([`crate::rnea()`]) run on
-//!   expressions: $\tau(q,\dot q,\ddot q)$ in $O(n)$ nodes, which is what the compiled inverse
-//!   dynamics evaluates.
+//! - **Dynamics on the spatial-algebra core** ([`crate::spatial`], run on expressions): $M(q)$ by
+//!   the composite-rigid-body algorithm, $C(q,\dot q)$ by the $O(n^2)$ Coriolis recursion
+//!   (Christoffel-consistent, so $\dot M - 2C$ is skew-symmetric:
+//!   $C_{kj} = \sum_i \Gamma_{ijk}\dot q_i$ with
+//!   $\Gamma_{ijk} = \tfrac12(\partial_i M_{kj} + \partial_j M_{ki} - \partial_k M_{ij})$),
+//!   $G(q)$ and the inverse dynamics $\tau(q,\dot q,\ddot q)$ by the recursive Newton–Euler
+//!   algorithm, and the forward dynamics $\ddot q(q, \dot q, \tau)$ by the articulated-body
+//!   algorithm; all in $O(n)$ or $O(n^2)$ nodes, never by differentiating $M$.
 //!
 //! Every expression is built once on the hash-consed DAG: link rotations, origins and joint axes
 //! are shared by the kinematics, the Jacobians and the dynamics, and compilation computes each
@@ -28,7 +25,8 @@
 use brunovsky_sym::{Expr, Scalar, Symbol};
 
 use crate::RobotError;
-use crate::robot::{DhConvention, JointType, Robot, snapped_cos_sin};
+use crate::robot::{JointType, Robot};
+use crate::spatial;
 
 type V3 = [Expr; 3];
 type M3 = [[Expr; 3]; 3];
@@ -42,17 +40,8 @@ fn zero() -> Expr {
 fn v3(v: [f64; 3]) -> V3 {
     v.map(c)
 }
-fn dot(a: &V3, b: &V3) -> Expr {
-    Expr::sum((0..3).map(|k| Expr::product([a[k].clone(), b[k].clone()])))
-}
-fn add(a: &V3, b: &V3) -> V3 {
-    std::array::from_fn(|k| Expr::sum([a[k].clone(), b[k].clone()]))
-}
 fn sub(a: &V3, b: &V3) -> V3 {
     std::array::from_fn(|k| Expr::sum([a[k].clone(), -&b[k]]))
-}
-fn scale(s: &Expr, a: &V3) -> V3 {
-    std::array::from_fn(|k| Expr::product([s.clone(), a[k].clone()]))
 }
 fn cross(a: &V3, b: &V3) -> V3 {
     let t = |i: usize, j: usize| {
@@ -63,25 +52,8 @@ fn cross(a: &V3, b: &V3) -> V3 {
     };
     [t(1, 2), t(2, 0), t(0, 1)]
 }
-fn mv(m: &M3, v: &V3) -> V3 {
-    std::array::from_fn(|i| dot(&m[i], v))
-}
-fn mtv(m: &M3, v: &V3) -> V3 {
-    std::array::from_fn(|j| Expr::sum((0..3).map(|k| Expr::product([m[k][j].clone(), v[k].clone()]))))
-}
-fn mm(a: &M3, b: &M3) -> M3 {
-    std::array::from_fn(|i| {
-        std::array::from_fn(|j| Expr::sum((0..3).map(|k| Expr::product([a[i][k].clone(), b[k][j].clone()]))))
-    })
-}
-fn col(m: &M3, j: usize) -> V3 {
-    [m[0][j].clone(), m[1][j].clone(), m[2][j].clone()]
-}
 fn identity() -> M3 {
     std::array::from_fn(|i| std::array::from_fn(|j| if i == j { Expr::one() } else { zero() }))
-}
-fn const_m3(m: nalgebra::Matrix3<f64>) -> M3 {
-    std::array::from_fn(|i| std::array::from_fn(|j| c(m[(i, j)])))
 }
 
 /// A homogeneous transform's top three rows: rotation `r` and translation `p`.
@@ -149,54 +121,15 @@ pub struct SymbolicModel {
     pub gravity: Vec<Expr>,
     /// Inverse dynamics $\tau = M\ddot q + C\dot q + G$ by symbolic RNEA (no friction).
     pub tau: Vec<Expr>,
+    /// The joint torques $\tau_1..\tau_n$, inputs of [`SymbolicModel::forward`].
+    pub tau_in: Vec<Symbol>,
+    /// Forward dynamics $\ddot q(q, \dot q, \tau) = M^{-1}(\tau - C\dot q - G)$ by the
+    /// articulated-body algorithm on expressions (no friction).
+    pub forward: Vec<Expr>,
 }
 
 fn syms(prefix: &str, n: usize) -> Vec<Symbol> {
     (1..=n).map(|i| Symbol::new(&format!("{prefix}{i}"))).collect()
-}
-
-/// Per-joint symbolic transform pieces.
-struct LinkTf {
-    /// ${}^{i-1}R_i$.
-    r: M3,
-    /// the link vector: $o_{i-1}\to o_i$ in frame $i-1$.
-    p: V3,
-}
-
-fn link_tf(robot: &Robot, i: usize, q: &Expr) -> LinkTf {
-    let j = &robot.joints[i];
-    let (theta, d) = match j.kind {
-        JointType::Revolute => (Expr::sum([q.clone(), c(j.theta)]), c(j.d)),
-        JointType::Prismatic => (c(j.theta), Expr::sum([q.clone(), c(j.d)])),
-    };
-    let (ct, st) = match j.kind {
-        JointType::Revolute => (theta.cos(), theta.sin()),
-        JointType::Prismatic => {
-            let (cc, ss) = snapped_cos_sin(j.theta);
-            (c(cc), c(ss))
-        }
-    };
-    let (ca, sa) = snapped_cos_sin(j.alpha);
-    let (ca, sa) = (c(ca), c(sa));
-    let p = |x: &Expr, y: &Expr| Expr::product([x.clone(), y.clone()]);
-    match robot.convention {
-        DhConvention::Standard => LinkTf {
-            r: [
-                [ct.clone(), -p(&st, &ca), p(&st, &sa)],
-                [st.clone(), p(&ct, &ca), -p(&ct, &sa)],
-                [zero(), sa.clone(), ca.clone()],
-            ],
-            p: [p(&c(j.a), &ct), p(&c(j.a), &st), d],
-        },
-        DhConvention::Modified => LinkTf {
-            r: [
-                [ct.clone(), -&st, zero()],
-                [p(&st, &ca), p(&ct, &ca), -&sa],
-                [p(&st, &sa), p(&ct, &sa), ca.clone()],
-            ],
-            p: [c(j.a), -p(&sa, &d), p(&ca, &d)],
-        },
-    }
 }
 
 impl SymbolicModel {
@@ -208,44 +141,39 @@ impl SymbolicModel {
     pub fn new(robot: &Robot, opts: ModelOptions) -> Result<SymbolicModel, RobotError> {
         let n = robot.dof();
         let (q, qd, qdd) = (syms("q", n), syms("qd", n), syms("qdd", n));
+        let tau_sym = syms("tau", n);
         let qe: Vec<Expr> = q.iter().map(Expr::symbol).collect();
         let qde: Vec<Expr> = qd.iter().map(Expr::symbol).collect();
         let qdde: Vec<Expr> = qdd.iter().map(Expr::symbol).collect();
-        let tfs: Vec<LinkTf> = (0..n).map(|i| link_tf(robot, i, &qe[i])).collect();
+        let taue: Vec<Expr> = tau_sym.iter().map(Expr::symbol).collect();
+        let chain = robot.chain(opts.armature);
 
-        // ---- forward kinematics ----
-        let mut frames = Vec::with_capacity(n);
-        let (mut r, mut o) = (identity(), [zero(), zero(), zero()]);
+        // ---- forward kinematics on the chain ----
+        let joints = spatial::forward_kinematics(&chain, &qe);
         // joint axes and points on them, base frame
-        let mut axes = Vec::with_capacity(n);
-        let mut points = Vec::with_capacity(n);
-        for tf in &tfs {
-            if robot.convention == DhConvention::Standard {
-                axes.push(col(&r, 2));
-                points.push(o.clone());
+        let axes: Vec<V3> = joints
+            .iter()
+            .zip(&chain.bodies)
+            .map(|(x, b)| spatial::mul3(&x.r, &v3(b.axis)))
+            .collect();
+        let points: Vec<V3> = joints.iter().map(|x| x.p.clone()).collect();
+        let frames: Vec<Frame> = joints
+            .iter()
+            .zip(&robot.joints)
+            .map(|(x, j)| {
+                let f = x.compose(&j.frame.cast());
+                Frame { r: f.r, p: f.p }
+            })
+            .collect();
+        let end_effector = match joints.last() {
+            Some(x) => {
+                let f = x.compose(&robot.tip().cast());
+                Frame { r: f.r, p: f.p }
             }
-            o = add(&o, &mv(&r, &tf.p));
-            r = mm(&r, &tf.r);
-            if robot.convention == DhConvention::Modified {
-                axes.push(col(&r, 2));
-                points.push(o.clone());
-            }
-            frames.push(Frame {
-                r: r.clone(),
-                p: o.clone(),
-            });
-        }
-        let end_effector = match &robot.tool {
-            Some(tool) => {
-                let t = tool.matrix();
-                let rt = const_m3(t.fixed_view::<3, 3>(0, 0).into_owned());
-                let pt = v3([t[(0, 3)], t[(1, 3)], t[(2, 3)]]);
-                Frame {
-                    p: add(&o, &mv(&r, &pt)),
-                    r: mm(&r, &rt),
-                }
-            }
-            None => Frame { r, p: o },
+            None => Frame {
+                r: identity(),
+                p: [zero(), zero(), zero()],
+            },
         };
 
         // ---- Jacobians ----
@@ -294,85 +222,13 @@ impl SymbolicModel {
             ajac[5][j] = yaw;
         }
 
-        // ---- dynamics by Lagrange ----
-        let g = v3(robot.gravity);
-        let mut m_terms: Vec<Vec<Vec<Expr>>> = vec![vec![Vec::new(); n]; n];
-        let mut g_terms: Vec<Vec<Expr>> = vec![Vec::new(); n];
-        for (i, link) in robot.joints.iter().enumerate() {
-            let ri = &frames[i].r;
-            let pc = add(&frames[i].p, &mv(ri, &v3(link.com)));
-            let inertia = const_m3(link.inertia.matrix());
-            let mass = c(link.mass);
-            // centre-of-mass Jacobian columns and the angular ones in link frame i
-            let mut jv: Vec<V3> = Vec::with_capacity(i + 1);
-            let mut jw: Vec<V3> = Vec::with_capacity(i + 1);
-            for j in 0..=i {
-                if revolute[j] {
-                    jv.push(cross(&axes[j], &sub(&pc, &points[j])));
-                    jw.push(mtv(ri, &axes[j]));
-                } else {
-                    jv.push(axes[j].clone());
-                    jw.push([zero(), zero(), zero()]);
-                }
-            }
-            let ijw: Vec<V3> = jw.iter().map(|u| mv(&inertia, u)).collect();
-            for j in 0..=i {
-                for k in j..=i {
-                    let mut terms = Vec::with_capacity(2);
-                    if link.mass != 0.0 {
-                        terms.push(Expr::product([mass.clone(), dot(&jv[j], &jv[k])]));
-                    }
-                    terms.push(dot(&jw[j], &ijw[k]));
-                    m_terms[j][k].extend(terms);
-                }
-                if link.mass != 0.0 {
-                    g_terms[j].push(-Expr::product([mass.clone(), dot(&g, &jv[j])]));
-                }
-            }
-        }
-        let arm = robot.armature();
-        let mut mass_matrix = vec![vec![zero(); n]; n];
-        for j in 0..n {
-            for k in j..n {
-                let mut terms = std::mem::take(&mut m_terms[j][k]);
-                if j == k && opts.armature && arm[j] != 0.0 {
-                    terms.push(c(arm[j]));
-                }
-                let e = Expr::sum(terms);
-                mass_matrix[j][k] = e.clone();
-                mass_matrix[k][j] = e;
-            }
-        }
-        let gravity: Vec<Expr> = g_terms.into_iter().map(Expr::sum).collect();
-
-        // ---- Christoffel symbols ----
-        // dm[i][j][k] = d M_jk / d q_i
-        let dm: Vec<Vec<Vec<Expr>>> = (0..n)
-            .map(|i| {
-                let mut d = vec![vec![zero(); n]; n];
-                for j in 0..n {
-                    for k in j..n {
-                        let e = mass_matrix[j][k].diff(&q[i]);
-                        d[j][k] = e.clone();
-                        d[k][j] = e;
-                    }
-                }
-                d
-            })
-            .collect();
-        let half = Expr::rational(1, 2)?;
-        let mut coriolis = vec![vec![zero(); n]; n];
-        for k in 0..n {
-            for j in 0..n {
-                let terms = (0..n).map(|i| {
-                    let gamma = Expr::sum([dm[i][k][j].clone(), dm[j][k][i].clone(), -&dm[k][i][j]]);
-                    Expr::product([half.clone(), gamma, qde[i].clone()])
-                });
-                coriolis[k][j] = Expr::sum(terms);
-            }
-        }
-
-        let tau = symbolic_rnea(robot, &tfs, &qde, &qdde, opts);
+        // ---- dynamics on the chain: CRBA, the Coriolis recursion, RNEA, ABA ----
+        let mass_matrix = spatial::crba(&chain, &qe);
+        let coriolis = spatial::coriolis(&chain, &qe, &qde);
+        let zeros = vec![zero(); n];
+        let gravity = spatial::rnea(&chain, &qe, &zeros, &zeros, robot.gravity);
+        let tau = spatial::rnea(&chain, &qe, &qde, &qdde, robot.gravity);
+        let forward = spatial::aba(&chain, &qe, &qde, &taue, robot.gravity);
         Ok(SymbolicModel {
             q,
             qd,
@@ -385,6 +241,8 @@ impl SymbolicModel {
             coriolis,
             gravity,
             tau,
+            tau_in: tau_sym,
+            forward,
         })
     }
 
@@ -405,126 +263,4 @@ impl SymbolicModel {
             .collect();
         Expr::node_count_of(&all)
     }
-}
-
-/// The RNEA of [`crate::rnea`] on expressions (same recursion, see there).
-fn symbolic_rnea(robot: &Robot, tfs: &[LinkTf], qd: &[Expr], qdd: &[Expr], opts: ModelOptions) -> Vec<Expr> {
-    let n = robot.dof();
-    let ez: V3 = [zero(), zero(), Expr::one()];
-    let zv = || [zero(), zero(), zero()];
-    let two = Expr::int(2);
-    let mut w = Vec::with_capacity(n);
-    let mut wd = Vec::with_capacity(n);
-    let mut fl = Vec::with_capacity(n);
-    let mut nl = Vec::with_capacity(n);
-    let (mut w_prev, mut wd_prev) = (zv(), zv());
-    let mut a_prev: V3 = v3(robot.gravity.map(|x| -x));
-    for i in 0..n {
-        let j = &robot.joints[i];
-        let rt = &tfs[i].r;
-        let revolute = j.kind == JointType::Revolute;
-        let (wi, wdi, ai);
-        match robot.convention {
-            DhConvention::Standard => {
-                let z = mtv(rt, &ez);
-                let pstar = mtv(rt, &tfs[i].p);
-                let w_in = mtv(rt, &w_prev);
-                if revolute {
-                    wi = add(&w_in, &scale(&qd[i], &z));
-                    wdi = add(
-                        &add(&mtv(rt, &wd_prev), &scale(&qdd[i], &z)),
-                        &cross(&w_in, &scale(&qd[i], &z)),
-                    );
-                    ai = add(
-                        &add(&mtv(rt, &a_prev), &cross(&wdi, &pstar)),
-                        &cross(&wi, &cross(&wi, &pstar)),
-                    );
-                } else {
-                    wi = w_in;
-                    wdi = mtv(rt, &wd_prev);
-                    let cor = scale(&two, &cross(&wi, &scale(&qd[i], &z)));
-                    ai = add(
-                        &add(&add(&mtv(rt, &a_prev), &scale(&qdd[i], &z)), &cor),
-                        &add(&cross(&wdi, &pstar), &cross(&wi, &cross(&wi, &pstar))),
-                    );
-                }
-            }
-            DhConvention::Modified => {
-                let p = &tfs[i].p;
-                let a_o = add(
-                    &add(&a_prev, &cross(&wd_prev, p)),
-                    &cross(&w_prev, &cross(&w_prev, p)),
-                );
-                let w_in = mtv(rt, &w_prev);
-                if revolute {
-                    wi = add(&w_in, &scale(&qd[i], &ez));
-                    wdi = add(
-                        &add(&mtv(rt, &wd_prev), &scale(&qdd[i], &ez)),
-                        &cross(&w_in, &scale(&qd[i], &ez)),
-                    );
-                    ai = mtv(rt, &a_o);
-                } else {
-                    wi = w_in;
-                    wdi = mtv(rt, &wd_prev);
-                    ai = add(
-                        &add(&mtv(rt, &a_o), &scale(&two, &cross(&wi, &scale(&qd[i], &ez)))),
-                        &scale(&qdd[i], &ez),
-                    );
-                }
-            }
-        }
-        let r = v3(j.com);
-        let ac = add(&add(&ai, &cross(&wdi, &r)), &cross(&wi, &cross(&wi, &r)));
-        let inertia = const_m3(j.inertia.matrix());
-        fl.push(scale(&c(j.mass), &ac));
-        nl.push(add(&mv(&inertia, &wdi), &cross(&wi, &mv(&inertia, &wi))));
-        w_prev = wi.clone();
-        wd_prev = wdi.clone();
-        a_prev = ai;
-        w.push(wi);
-        wd.push(wdi);
-    }
-    let arm = robot.armature();
-    let mut tau = vec![zero(); n];
-    let (mut f_next, mut n_next) = (zv(), zv());
-    for i in (0..n).rev() {
-        let j = &robot.joints[i];
-        let r = v3(j.com);
-        let (fn_i, nn_i) = if i + 1 < n {
-            (mv(&tfs[i + 1].r, &f_next), mv(&tfs[i + 1].r, &n_next))
-        } else {
-            (zv(), zv())
-        };
-        let (f, m, z) = match robot.convention {
-            DhConvention::Standard => {
-                let pstar = mtv(&tfs[i].r, &tfs[i].p);
-                let f = add(&fn_i, &fl[i]);
-                let m = add(
-                    &add(&nn_i, &cross(&pstar, &fn_i)),
-                    &add(&cross(&add(&pstar, &r), &fl[i]), &nl[i]),
-                );
-                (f, m, mtv(&tfs[i].r, &ez))
-            }
-            DhConvention::Modified => {
-                let p_next = if i + 1 < n { tfs[i + 1].p.clone() } else { zv() };
-                let f = add(&fn_i, &fl[i]);
-                let m = add(
-                    &add(&nn_i, &cross(&p_next, &fn_i)),
-                    &add(&cross(&r, &fl[i]), &nl[i]),
-                );
-                (f, m, ez.clone())
-            }
-        };
-        let mut t = match j.kind {
-            JointType::Revolute => dot(&m, &z),
-            JointType::Prismatic => dot(&f, &z),
-        };
-        if opts.armature && arm[i] != 0.0 {
-            t = Expr::sum([t, Expr::product([c(arm[i]), qdd[i].clone()])]);
-        }
-        tau[i] = t;
-        f_next = f;
-        n_next = m;
-    }
-    tau
 }
