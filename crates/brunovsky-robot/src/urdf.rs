@@ -15,12 +15,15 @@
 //!   $T_c^\pm = \pm$ `friction` (gear ratio 1, no motor inertia).
 //! - Refused, naming the joint and its links: `mimic`, `floating`, `planar` and `spherical`
 //!   joints, and a tree in which one body has two moving joints below it.
-//! - The end effector is the last moving joint's frame (no tool); gravity $(0, 0, -9.81)$.
+//! - The end effector: when the links fixed to the last moving body end in exactly one leaf
+//!   link (Panda's `panda_hand_tcp`), that link's frame, as [`Robot::tool`]; otherwise (no
+//!   fixed links, or several leaves such as UR5's `ee_link` and `tool0`) the last moving joint's
+//!   frame. Gravity is $(0, 0, -9.81)$ (URDF has no gravity element).
 
 use std::collections::HashMap;
 
 use crate::RobotError;
-use crate::robot::{Geometry, Inertia, Joint, JointType, Robot};
+use crate::robot::{Geometry, Inertia, Joint, JointType, Robot, Tool};
 use crate::spatial::{Inertia6, Placement, link_inertia};
 
 /// Rotation entries within this of $0$ or $\pm 1$ are taken as exact (the roundings of
@@ -147,10 +150,15 @@ impl Robot {
                 x: Placement::identity(),
             },
         )];
+        // leaf links of each body: (body, link frame in the body frame)
+        let mut leaves: Vec<(usize, Placement<f64>)> = Vec::new();
         while let Some((body, p)) = stack.pop() {
             if let Some(b) = body {
                 let add = inertial_in(&p.x, &links[p.link].inertial);
                 inertias[b] = inertias[b].add(&add);
+                if !children.contains_key(p.link) {
+                    leaves.push((b, p.x.clone()));
+                }
             }
             for j in children.get(p.link).map_or(&[][..], |v| v.as_slice()) {
                 let names = format!("joint `{}` (parent `{}`, child `{}`)", j.name, j.parent.link, j.child.link);
@@ -250,6 +258,15 @@ impl Robot {
                 "no revolute, continuous or prismatic joint; expected a chain of at least one".into(),
             ));
         }
+        let last = joints.len() - 1;
+        let tips: Vec<&Placement<f64>> = leaves.iter().filter(|(b, _)| *b == last).map(|(_, x)| x).collect();
+        let tool = match tips.as_slice() {
+            [x] if **x != Placement::identity() => Some(Tool {
+                xyz: x.p,
+                rpy: rpy_of(&x.r),
+            }),
+            _ => None,
+        };
         for (j, i) in joints.iter_mut().zip(&inertias) {
             let (m, c, ic) = split(i);
             j.mass = m;
@@ -262,7 +279,7 @@ impl Robot {
             geometry: Geometry::Urdf,
             joints,
             gravity: [0.0, 0.0, -9.81],
-            tool: None,
+            tool,
         })
     }
 }

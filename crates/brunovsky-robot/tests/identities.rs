@@ -11,7 +11,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use brunovsky_ode::{Dop853, Integrator};
-use brunovsky_robot::{Model, Robot, rnea};
+use brunovsky_robot::{Model, Robot, aba, rnea};
 use nalgebra::{DMatrix, DVector, SVector};
 
 fn load(name: &str) -> Model {
@@ -37,7 +37,7 @@ impl Rng {
     }
 }
 
-const ROBOTS: [&str; 3] = ["planar3r.toml", "puma560.toml", "panda.toml"];
+const ROBOTS: [&str; 5] = ["planar3r.toml", "puma560.toml", "panda.toml", "panda.urdf", "ur5.urdf"];
 
 fn max_abs(v: impl IntoIterator<Item = f64>) -> f64 {
     v.into_iter().fold(0.0, |a, x| a.max(x.abs()))
@@ -96,6 +96,43 @@ fn symbolic_dynamics_match_numeric_rnea() {
                     tau[i],
                     tau_num[i]
                 );
+            }
+        }
+    }
+}
+
+/// Forward dynamics three ways: the compiled articulated-body program, the numeric ABA, and
+/// $M^{-1}(\tau - C\dot q - G)$ by Cholesky; and the compiled program inverts the compiled
+/// inverse dynamics. Error model: $\ddot q$ carries the conditioning of $M$ (~1e3 for these
+/// arms) times rounding, so `1e-10` relative to $1 + |\ddot q|$ leaves a margin of ~100.
+#[test]
+fn forward_dynamics_inverts_inverse_dynamics() {
+    for name in ROBOTS {
+        let model = load(name);
+        let (r, n) = (&model.robot, model.dof());
+        let mut rng = Rng(23);
+        let mut ws = model.compiled.workspace();
+        for _ in 0..5 {
+            let q = rng.vec(n, -3.0, 3.0);
+            let qd = rng.vec(n, -2.0, 2.0);
+            let qdd = rng.vec(n, -2.0, 2.0);
+            let mut tau = vec![0.0; n];
+            model.compiled.inverse_dynamics(&mut ws, &q, &qd, &qdd, &mut tau);
+            let mut back = vec![0.0; n];
+            model.compiled.forward_dynamics(&mut ws, &q, &qd, &tau, &mut back);
+            let num = aba(r, &q, &qd, &tau, r.gravity);
+            let e = model.evaluate(&q, &qd);
+            let rhs = DVector::from_column_slice(&tau) - &e.c * DVector::from_column_slice(&qd) - &e.g;
+            let chol = e.m.clone().cholesky().unwrap().solve(&rhs);
+            let tol = 1e-10 * (1.0 + max_abs(qdd.iter().copied()));
+            for i in 0..n {
+                for (what, got) in [("compiled ABA", back[i]), ("numeric ABA", num[i]), ("M^-1", chol[i])] {
+                    assert!(
+                        (got - qdd[i]).abs() < tol,
+                        "{name}: {what} qdd[{i}] = {got} vs {} (tol {tol:e})",
+                        qdd[i]
+                    );
+                }
             }
         }
     }
