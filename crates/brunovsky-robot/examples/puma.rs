@@ -29,8 +29,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         total.as_secs_f64()
     );
     println!(
-        "DAG nodes of M, C, G: {}; program ops [kinematics, analytic J, frames, dynamics, inverse dynamics]: {:?}",
+        "DAG nodes of M, C, G: {}; program ops {:?}: {:?}",
         model.symbolic.dynamics_node_count(),
+        brunovsky_robot::PROGRAMS,
         model.compiled.op_counts()
     );
     println!("backends: {:?}", model.compiled.backends());

@@ -1,12 +1,13 @@
 //! The symbolic model compiled to straight-line numeric programs (brunovsky-sym's
 //! [`FastProgram`]: native code where available, the interpreter otherwise).
 //!
-//! Six programs, each computing its shared subexpressions once:
+//! Nine programs, each computing its shared subexpressions once:
 //! - kinematics $q \mapsto (T_e, J)$ (12 + 6n outputs: the top three rows of $T_e$ row-major,
 //!   then $J$ row-major);
 //! - the analytic Jacobian $q \mapsto J_a$;
 //! - the link frames $q \mapsto (T_1, \dots, T_n)$;
-//! - dynamics $(q, \dot q) \mapsto (M, C, G)$ ($2n^2 + n$ outputs);
+//! - dynamics $(q, \dot q) \mapsto (M, C, G)$ ($2n^2 + n$ outputs), and each of the three on its
+//!   own: $q \mapsto M$, $(q, \dot q) \mapsto C$, $q \mapsto G$;
 //! - inverse dynamics $(q, \dot q, \ddot q) \mapsto \tau$ (the symbolic RNEA);
 //! - forward dynamics $(q, \dot q, \tau) \mapsto \ddot q$ (the symbolic articulated-body
 //!   algorithm).
@@ -32,6 +33,9 @@ pub struct CompiledModel {
     dynamics: FastProgram,
     inverse: FastProgram,
     forward: FastProgram,
+    mass: FastProgram,
+    coriolis: FastProgram,
+    gravity: FastProgram,
     /// Wall time spent compiling (lowering and native code generation).
     pub compile_time: Duration,
 }
@@ -47,7 +51,24 @@ pub struct Workspace {
     s_dyn: Vec<f64>,
     s_inv: Vec<f64>,
     s_fwd: Vec<f64>,
+    s_mass: Vec<f64>,
+    s_cor: Vec<f64>,
+    s_grav: Vec<f64>,
 }
+
+/// The names of the programs in the order of [`CompiledModel::op_counts`] and
+/// [`CompiledModel::backends`].
+pub const PROGRAMS: [&str; 9] = [
+    "kinematics",
+    "analytic Jacobian",
+    "frames",
+    "M, C, G",
+    "inverse dynamics",
+    "forward dynamics",
+    "M",
+    "C",
+    "G",
+];
 
 fn fast(exprs: &[Expr], inputs: &[Symbol]) -> Result<FastProgram, RobotError> {
     Ok(FastProgram::new(compile(exprs, inputs)?))
@@ -73,6 +94,8 @@ impl CompiledModel {
         let mut dynamics: Vec<Expr> = model.mass_matrix.iter().flatten().cloned().collect();
         dynamics.extend(model.coriolis.iter().flatten().cloned());
         dynamics.extend(model.gravity.iter().cloned());
+        let mass: Vec<Expr> = model.mass_matrix.iter().flatten().cloned().collect();
+        let coriolis: Vec<Expr> = model.coriolis.iter().flatten().cloned().collect();
         let out = CompiledModel {
             n,
             kinematics: fast(&kin, &q)?,
@@ -81,6 +104,9 @@ impl CompiledModel {
             dynamics: fast(&dynamics, &qqd)?,
             inverse: fast(&model.tau, &all)?,
             forward: fast(&model.forward, &fwd_in)?,
+            mass: fast(&mass, &q)?,
+            coriolis: fast(&coriolis, &qqd)?,
+            gravity: fast(&model.gravity, &q)?,
             compile_time: Duration::ZERO,
         };
         Ok(CompiledModel {
@@ -94,30 +120,30 @@ impl CompiledModel {
         self.n
     }
 
-    /// Instruction counts of the six programs: kinematics, analytic Jacobian, frames, dynamics,
-    /// inverse dynamics, forward dynamics.
-    pub fn op_counts(&self) -> [usize; 6] {
+    fn programs(&self) -> [&FastProgram; 9] {
         [
-            self.kinematics.program().n_ops(),
-            self.analytic.program().n_ops(),
-            self.frames.program().n_ops(),
-            self.dynamics.program().n_ops(),
-            self.inverse.program().n_ops(),
-            self.forward.program().n_ops(),
+            &self.kinematics,
+            &self.analytic,
+            &self.frames,
+            &self.dynamics,
+            &self.inverse,
+            &self.forward,
+            &self.mass,
+            &self.coriolis,
+            &self.gravity,
         ]
     }
 
-    /// The backends the six programs run on (native code unless the host or a program is not
-    /// supported by the JIT), in the order of [`CompiledModel::op_counts`].
-    pub fn backends(&self) -> [brunovsky_sym::Backend; 6] {
-        [
-            self.kinematics.backend(),
-            self.analytic.backend(),
-            self.frames.backend(),
-            self.dynamics.backend(),
-            self.inverse.backend(),
-            self.forward.backend(),
-        ]
+    /// Instruction counts of the nine programs, in the order of [`PROGRAMS`].
+    pub fn op_counts(&self) -> [usize; 9] {
+        self.programs().map(|p| p.program().n_ops())
+    }
+
+
+    /// The backends the nine programs run on (native code unless the host or a program is not
+    /// supported by the JIT), in the order of [`PROGRAMS`].
+    pub fn backends(&self) -> [brunovsky_sym::Backend; 9] {
+        self.programs().map(|p| p.backend())
     }
 
     /// Scratch sized for this model.
@@ -132,6 +158,9 @@ impl CompiledModel {
             s_dyn: vec![0.0; self.dynamics.scratch_len()],
             s_inv: vec![0.0; self.inverse.scratch_len()],
             s_fwd: vec![0.0; self.forward.scratch_len()],
+            s_mass: vec![0.0; self.mass.scratch_len()],
+            s_cor: vec![0.0; self.coriolis.scratch_len()],
+            s_grav: vec![0.0; self.gravity.scratch_len()],
         }
     }
 
@@ -302,5 +331,55 @@ impl CompiledModel {
         ws.input[n..2 * n].copy_from_slice(qd);
         ws.input[2 * n..3 * n].copy_from_slice(tau);
         self.forward.eval(&ws.input, &mut ws.s_fwd, qdd);
+    }
+
+    /// $M(q)$ alone into `m` (n x n).
+    ///
+    /// # Panics
+    /// On wrong lengths or shapes.
+    #[track_caller]
+    pub fn mass_matrix(&self, ws: &mut Workspace, q: &[f64], m: &mut DMatrix<f64>) {
+        let n = self.n;
+        self.check("q", q);
+        assert!(m.shape() == (n, n), "CompiledModel::mass_matrix: m must be n x n");
+        let out = &mut ws.out[..n * n];
+        self.mass.eval(q, &mut ws.s_mass, out);
+        for r in 0..n {
+            for k in 0..n {
+                m[(r, k)] = out[r * n + k];
+            }
+        }
+    }
+
+    /// $C(q, \dot q)$ alone into `c` (n x n).
+    ///
+    /// # Panics
+    /// On wrong lengths or shapes.
+    #[track_caller]
+    pub fn coriolis(&self, ws: &mut Workspace, q: &[f64], qd: &[f64], c: &mut DMatrix<f64>) {
+        let n = self.n;
+        self.check("q", q);
+        self.check("qd", qd);
+        assert!(c.shape() == (n, n), "CompiledModel::coriolis: c must be n x n");
+        ws.input[..n].copy_from_slice(q);
+        ws.input[n..2 * n].copy_from_slice(qd);
+        let out = &mut ws.out[..n * n];
+        self.coriolis.eval(&ws.input[..2 * n], &mut ws.s_cor, out);
+        for r in 0..n {
+            for k in 0..n {
+                c[(r, k)] = out[r * n + k];
+            }
+        }
+    }
+
+    /// $G(q)$ alone into `g`.
+    ///
+    /// # Panics
+    /// On wrong lengths.
+    #[track_caller]
+    pub fn gravity(&self, ws: &mut Workspace, q: &[f64], g: &mut [f64]) {
+        self.check("q", q);
+        self.check("g", g);
+        self.gravity.eval(q, &mut ws.s_grav, g);
     }
 }

@@ -48,7 +48,7 @@ use std::time::{Duration, Instant};
 
 use nalgebra::{DMatrix, DVector, Matrix4};
 
-pub use compiled::{CompiledModel, Workspace};
+pub use compiled::{CompiledModel, PROGRAMS, Workspace};
 pub use error::RobotError;
 pub use rnea::{aba, rnea};
 pub use robot::{DhConvention, Geometry, Inertia, Joint, JointType, Robot, Tool};

@@ -46,6 +46,7 @@
 
 use brunovsky_sym::Scalar;
 
+
 use crate::robot::JointType;
 
 /// A 3-vector.
@@ -130,15 +131,6 @@ fn zero6<S: Scalar>() -> V6<S> {
 }
 fn mv6<S: Scalar>(m: &M6<S>, v: &V6<S>) -> V6<S> {
     std::array::from_fn(|i| dot6(&m[i], v))
-}
-fn mtv6<S: Scalar>(m: &M6<S>, v: &V6<S>) -> V6<S> {
-    std::array::from_fn(|j| {
-        let mut s = m[0][j].clone() * &v[0];
-        for i in 1..6 {
-            s = s + m[i][j].clone() * &v[i];
-        }
-        s
-    })
 }
 
 /// A rigid transform ${}^aX_b = (R, p)$: $x_a = R x_b + p$ (see the module documentation).
@@ -543,41 +535,75 @@ pub fn crba<S: Scalar>(chain: &Chain, q: &[S]) -> Vec<Vec<S>> {
     m
 }
 
-/// The matrix of $m \mapsto m\times^* \ldots$ pieces: $(v\times)$ as a 6x6 matrix.
-fn cross_matrix<S: Scalar>(v: &V6<S>) -> M6<S> {
-    let mut out: M6<S> = std::array::from_fn(|_| std::array::from_fn(|_| z()));
-    for c in 0..6 {
-        let mut e = zero6::<S>();
-        e[c] = S::one();
-        let col = cross_motion(v, &e);
-        for r in 0..6 {
-            out[r][c] = col[r].clone();
-        }
-    }
-    out
+/// The pieces of $B(I, v)$ of one body (or a sum of bodies) in the base frame:
+/// $B = \tfrac12\begin{pmatrix} 0 & -[a]_\times \\ [b]_\times & D - [n]_\times \end{pmatrix}$
+/// with $a = \dot h + f$, $b = \dot h - f$, $D = \dot I_o$ and $(f, n) = I v$, where
+/// $\dot h = m v_o + \omega\times h$ and
+/// $\dot I_o = [\omega]_\times I_o - I_o[\omega]_\times - [v_o]_\times[h]_\times - [h]_\times[v_o]_\times$
+/// are the rates of the body's inertia parameters ($\dot I = (v\times^*) I - I (v\times)$).
+/// Sums of bodies add the pieces, so the composite $B^C_k$ costs 15 additions per body.
+#[derive(Clone)]
+struct BPieces<S> {
+    a: V3<S>,
+    b: V3<S>,
+    d: M3<S>,
+    n: V3<S>,
 }
 
-/// $B(I, v) = \tfrac12\bigl((v\times^*) I - I (v\times) + (I v)\bar\times\bigr)$ with
-/// $(h\bar\times)\,m = m\times^* h$.
-fn coriolis_b<S: Scalar>(im: &M6<S>, v: &V6<S>) -> M6<S> {
-    let vx = cross_matrix(v);
-    let h = mv6(im, v);
-    let half = k::<S>(0.5);
-    let mut out: M6<S> = std::array::from_fn(|_| std::array::from_fn(|_| z()));
-    for c in 0..6 {
-        let mut e = zero6::<S>();
-        e[c] = S::one();
-        let hbar = cross_force(&e, &h);
-        for r in 0..6 {
-            // (v x*) = -(v x)^T
-            let mut s = z::<S>();
-            for t in 0..6 {
-                s = s - vx[t][r].clone() * &im[t][c] - im[r][t].clone() * &vx[t][c];
-            }
-            out[r][c] = half.clone() * &(s + &hbar[r]);
+impl<S: Scalar> BPieces<S> {
+    fn of(i: &Inertia6<S>, v: &V6<S>) -> BPieces<S> {
+        let (vo, w) = (lin(v), ang(v));
+        let hdot = add3(&scale3(&i.m, &vo), &cross3(&w, &i.h));
+        let iv = i.apply(v);
+        let (f, n) = (lin(&iv), ang(&iv));
+        // [w] Io - Io [w]: column j of [w] Io is w x Io_j; row i of Io [w] is -(w x Io_i)
+        let wio: M3<S> = {
+            let cols: [V3<S>; 3] = std::array::from_fn(|j| cross3(&w, &[i.io[0][j].clone(), i.io[1][j].clone(), i.io[2][j].clone()]));
+            std::array::from_fn(|r| std::array::from_fn(|c| cols[c][r].clone()))
+        };
+        // [v][h] + [h][v] = v h^T + h v^T - 2 (v.h) I
+        let vh = dot3(&vo, &i.h);
+        let d = std::array::from_fn(|r| {
+            std::array::from_fn(|c| {
+                // Io[w] = -( [w] Io )^T for symmetric Io
+                let mut e = wio[r][c].clone() + &wio[c][r] - vo[r].clone() * &i.h[c] - i.h[r].clone() * &vo[c];
+                if r == c {
+                    e = e + k::<S>(2.0) * &vh;
+                }
+                e
+            })
+        });
+        BPieces {
+            a: add3(&hdot, &f),
+            b: sub3(&hdot, &f),
+            d,
+            n,
         }
     }
-    out
+    fn add(&self, o: &BPieces<S>) -> BPieces<S> {
+        BPieces {
+            a: add3(&self.a, &o.a),
+            b: add3(&self.b, &o.b),
+            d: std::array::from_fn(|r| add3(&self.d[r], &o.d[r])),
+            n: add3(&self.n, &o.n),
+        }
+    }
+    /// $B S$.
+    fn apply(&self, s: &V6<S>) -> V6<S> {
+        let (sv, sw) = (lin(s), ang(s));
+        let half = k::<S>(0.5);
+        let l = cross3(&self.a, &sw).map(|x| -(half.clone() * &x));
+        let an = add3(&sub3(&cross3(&self.b, &sv), &cross3(&self.n, &sw)), &mul3(&self.d, &sw));
+        join(l, an.map(|x| half.clone() * &x))
+    }
+    /// $B^T S$, with $B^T = \tfrac12\begin{pmatrix} 0 & -[b]_\times \\ [a]_\times & D + [n]_\times \end{pmatrix}$.
+    fn apply_t(&self, s: &V6<S>) -> V6<S> {
+        let (sv, sw) = (lin(s), ang(s));
+        let half = k::<S>(0.5);
+        let l = cross3(&self.b, &sw).map(|x| -(half.clone() * &x));
+        let an = add3(&add3(&cross3(&self.a, &sv), &cross3(&self.n, &sw)), &mul3(&self.d, &sw));
+        join(l, an.map(|x| half.clone() * &x))
+    }
 }
 
 /// The Christoffel-consistent Coriolis matrix $C(q,\dot q)$ (row-major) in $O(n^2)$ (see the
@@ -592,11 +618,11 @@ pub fn coriolis<S: Scalar>(chain: &Chain, q: &[S], qd: &[S]) -> Vec<Vec<S>> {
     chain.check("qd", qd);
     let n = chain.dof();
     let oxs = forward_kinematics(chain, q);
-    // base-frame motion subspaces, velocities, dS = v x S, inertias and B
+    // base-frame motion subspaces, velocities, dS = v x S, composite inertias and B pieces
     let mut s0: Vec<V6<S>> = Vec::with_capacity(n);
     let mut ds0: Vec<V6<S>> = Vec::with_capacity(n);
-    let mut ic: Vec<M6<S>> = Vec::with_capacity(n);
-    let mut bc: Vec<M6<S>> = Vec::with_capacity(n);
+    let mut ic: Vec<Inertia6<S>> = Vec::with_capacity(n);
+    let mut bc: Vec<BPieces<S>> = Vec::with_capacity(n);
     let mut v = zero6::<S>();
     for i in 0..n {
         let si = act_motion(&oxs[i], &chain.subspace::<S>(i));
@@ -604,28 +630,23 @@ pub fn coriolis<S: Scalar>(chain: &Chain, q: &[S], qd: &[S]) -> Vec<Vec<S>> {
         ds0.push(cross_motion(&v, &si));
         s0.push(si);
         let inertia: Inertia6<S> = cast_inertia::<S>(&chain.bodies[i].inertia).to_parent(&oxs[i]);
-        let im = inertia.matrix();
-        bc.push(coriolis_b(&im, &v));
-        ic.push(im);
+        bc.push(BPieces::of(&inertia, &v));
+        ic.push(inertia);
     }
     for i in (0..n.saturating_sub(1)).rev() {
-        for r in 0..6 {
-            for c in 0..6 {
-                ic[i][r][c] = ic[i][r][c].clone() + &ic[i + 1][r][c];
-                bc[i][r][c] = bc[i][r][c].clone() + &bc[i + 1][r][c];
-            }
-        }
+        ic[i] = ic[i].add(&ic[i + 1]);
+        bc[i] = bc[i].add(&bc[i + 1]);
     }
     let mut cm: Vec<Vec<S>> = vec![vec![z(); n]; n];
     for kk in 0..n {
         // column kk, rows i <= kk: S_i . (IC_k dS_k + BC_k S_k)
-        let f = add6(&mv6(&ic[kk], &ds0[kk]), &mv6(&bc[kk], &s0[kk]));
+        let f = add6(&ic[kk].apply(&ds0[kk]), &bc[kk].apply(&s0[kk]));
         for i in 0..=kk {
             cm[i][kk] = dot6(&s0[i], &f);
         }
         // row kk, columns j < kk: (IC_k S_k) . dS_j + (BC_k^T S_k) . S_j
-        let p = mv6(&ic[kk], &s0[kk]);
-        let qv = mtv6(&bc[kk], &s0[kk]);
+        let p = ic[kk].apply(&s0[kk]);
+        let qv = bc[kk].apply_t(&s0[kk]);
         for j in 0..kk {
             cm[kk][j] = dot6(&p, &ds0[j]) + dot6(&qv, &s0[j]);
         }
