@@ -22,6 +22,10 @@
 //! `examples/bench_scaling.rs`, written to `target/bench-compare/scaling.json`); without it the
 //! behaviour above is unchanged.
 //!
+//! With `--robots` it compares the compiled rigid-body kernels of brunovsky-robot with
+//! Pinocchio's (C++ and Python) on the same models and states instead (`robots.rs`, written to
+//! `target/bench-compare/robots.json`).
+//!
 //! The JSON the scripts print is parsed by serde_json into the small `Json` value at the end of
 //! this file (it keeps members in order and reads Python's `NaN`/`Infinity`), which also writes
 //! `results.json`.
@@ -32,6 +36,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode, Stdio};
 
+mod robots;
 mod scaling;
 
 /// Entry point from `main.rs`: errors are printed on stderr, exit status 1.
@@ -100,7 +105,8 @@ fn parse_args(args: &[String]) -> Result<Options> {
             other => bail!(
                 "unknown argument `{other}`; usage: cargo xtask bench-compare [--quick] [--rounds N] \
                  [--skip-python] [--only PREFIX]... [--out FILE], or cargo xtask bench-compare --scaling [--family F]... \
-                 [--min-n N] [--max-n N] [--cap SECONDS] [--skip-python] [--out FILE]"
+                 [--min-n N] [--max-n N] [--cap SECONDS] [--skip-python] [--out FILE], or cargo xtask bench-compare --robots \
+                 [--quick] [--skip-cpp] [--skip-python] [--out FILE]"
             ),
         }
     }
@@ -113,6 +119,9 @@ type Tasks = BTreeMap<String, Json>;
 fn run(root: &Path, args: &[String]) -> Result<()> {
     if args.iter().any(|a| a == "--scaling") {
         return scaling::run(root, args);
+    }
+    if args.iter().any(|a| a == "--robots") {
+        return robots::run(root, args);
     }
     let opts = parse_args(args)?;
     let compare = root.join("benches/compare");

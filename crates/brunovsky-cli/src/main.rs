@@ -198,10 +198,10 @@ enum Command {
     Codegen(codegen::CodegenArgs),
     /// A serial-chain robot file: pose T, Jacobian J, and M, C, G at a configuration; or its flexible-joint system file.
     #[command(
-        after_help = "Examples:\n  brunovsky robot robots/puma560.toml --q 0,pi/4,pi,0,pi/4,0 --format json\n  brunovsky robot two_link.toml --flexible-system --stiffness 100,100"
+        after_help = "Examples:\n  brunovsky robot robots/puma560.toml --q 0,pi/4,pi,0,pi/4,0 --format json\n  brunovsky robot robots/ur5.urdf --q 0,-1,1,0,0.5,0\n  brunovsky robot two_link.toml --flexible-system --stiffness 100,100"
     )]
     Robot {
-        /// The robot file (TOML, see crates/brunovsky-robot).
+        /// The robot file: TOML (a DH table, see crates/brunovsky-robot) or URDF (`.urdf`).
         file: String,
         /// Joint positions q1,..,qn (rad or m; numbers or pi expressions).
         #[arg(long, allow_hyphen_values = true)]

@@ -125,6 +125,37 @@ fn puma_json_matches_the_numeric_rnea_and_kinematics() {
     }
 }
 
+/// A URDF robot goes through the same command: its JSON agrees with the library's model of the
+/// same file (`Robot::load` reads `.urdf` with the URDF parser).
+#[test]
+fn urdf_robot_json_matches_the_library() {
+    let text = ok(&["robot", "robots/ur5.urdf", "--q", "0.1,-1,1,0.2,0.5,-0.3", "--format", "json"]);
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let robot = Robot::load(root().join("robots/ur5.urdf")).unwrap();
+    let q = [0.1, -1.0, 1.0, 0.2, 0.5, -0.3];
+    let zero = [0.0; 6];
+    let gn = rnea(&robot, &q, &zero, &zero, robot.gravity);
+    let g: Vec<f64> = v["G"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    for i in 0..6 {
+        assert!(close(g[i], gn[i], 40.0), "G[{i}] {} vs {}", g[i], gn[i]);
+    }
+    let t = matrix(&v["T"]);
+    let te = *robot.fkine_all(&q).last().unwrap();
+    for r in 0..4 {
+        for k in 0..4 {
+            assert!(close(t[r][k], te[(r, k)], 1.0), "T[{r}][{k}]");
+        }
+    }
+    // a branching URDF is refused in one line naming the joints
+    let two = temp_file(
+        "branch.urdf",
+        r#"<robot name="y"><link name="b"/><link name="l"/><link name="r"/>
+<joint name="left" type="continuous"><parent link="b"/><child link="l"/></joint>
+<joint name="right" type="continuous"><parent link="b"/><child link="r"/></joint></robot>"#,
+    );
+    fails_naming(&["robot", &two, "--q", "0"], &["branches", "`left`", "`right`"]);
+}
+
 #[test]
 fn text_output_names_the_robot_and_every_matrix() {
     let text = ok(&["robot", "robots/planar3r.toml", "--q", "0.1,-0.2,0.3"]);

@@ -3,8 +3,10 @@
 //!
 //! `cargo run --release -p brunovsky-robot --example bench_robots -- DIR [--quick]`
 //!
-//! Writes `DIR/<robot>.urdf` (the URDF of each DH robot, `Robot::to_urdf`) and
+//! Writes `DIR/<robot>.urdf` (the URDF of each DH robot, `Robot::to_urdf`),
 //! `DIR/request.json` (for `benches/compare/pin_reference.py`: models, armature, gravity, states)
+//! and `DIR/<robot>.states` (for `benches/compare/pin_bench.cpp`: a line `n gx gy gz`, a line of
+//! armatures, one line of q, qd, qdd, tau per state)
 //! and prints one JSON line per robot and kernel on stdout:
 //! `{"robot": ..., "kernel": "id" | "m" | "c" | "g" | "mcg" | "fd" | "numeric_id" | "numeric_fd",
 //! "seconds": best time per call}`; each kernel's time is the best of 7 rounds, each round a
@@ -90,6 +92,13 @@ fn main() {
                 tau: rng.vec(n, -20.0, 20.0),
             })
             .collect();
+        let mut text = format!("{n} {:?} {:?} {:?}\n", robot.gravity[0], robot.gravity[1], robot.gravity[2]);
+        let line = |v: &[f64]| v.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(" ");
+        text += &(line(&robot.armature()) + "\n");
+        for s in &states {
+            text += &format!("{} {} {} {}\n", line(&s.q), line(&s.qd), line(&s.qdd), line(&s.tau));
+        }
+        std::fs::write(dir.join(format!("{file}.states")), text).unwrap();
         specs.push(json!({
             "name": file,
             "urdf": urdf,

@@ -2,8 +2,11 @@
 //!
 //! Serial-chain robot arms for brunovsky: a robot file (TOML, [`mod@file`]) with a
 //! Denavit–Hartenberg table in the standard or modified convention, link masses, centres of mass,
-//! inertias, gear ratios, motor inertias and friction; the symbolic forward kinematics, geometric
-//! and analytic Jacobians and the dynamics $M(q)\ddot q + C(q,\dot q)\dot q + G(q) = \tau$ on
+//! inertias, gear ratios, motor inertias and friction, or a URDF file ([`mod@urdf`]); both become
+//! a chain of placements, axes and inertias for the spatial-algebra recursions ([`spatial`]:
+//! RNEA, CRBA, the Coriolis matrix, ABA, written once over the scalar type); the symbolic forward
+//! kinematics, geometric and analytic Jacobians and the dynamics
+//! $M(q)\ddot q + C(q,\dot q)\dot q + G(q) = \tau$ and $\ddot q(q, \dot q, \tau)$ on
 //! brunovsky-sym's DAG ([`SymbolicModel`]), compiled to numeric programs ([`CompiledModel`]); an
 //! independent numeric recursive Newton–Euler algorithm ([`rnea()`]); damped-least-squares inverse
 //! kinematics ([`ik`]); the $n$-link flexible-joint arm as a control-affine system file
