@@ -2,7 +2,16 @@
 // against the headers and libraries of the `pin` wheel in benches/compare/.venv, with Eigen from
 // Debian's libeigen3-dev; nothing of Pinocchio's is compiled but this file's templates).
 //
-//   pin_bench NAME URDF STATES ROUNDS ROUND_SECONDS
+//   pin_bench NAME MODEL STATES ROUNDS ROUND_SECONDS
+//
+// MODEL (written by crates/brunovsky-robot/examples/bench_robots.rs from `Robot::chain`): one
+// body per line, `kind ax ay az R00 .. R22 px py pz m cx cy cz Ixx Ixy Ixz Iyy Iyz Izz` (kind 0
+// revolute, 1 prismatic; the placement in the previous joint's frame; the inertia in the joint
+// frame about the centre of mass). The model is built with addJoint / appendBodyToJoint as
+// Pinocchio's URDF parser builds it (RX/RY/RZ or PX/PY/PZ for a positive coordinate axis, the
+// Unaligned joints otherwise): the wheel ships no urdfdom headers to compile the parser against,
+// and crates/brunovsky-robot/tests/pinocchio.rs checks that `buildModelFromUrdf` of the same
+// robot gives the same M, C, G, rnea and aba to 1e-12.
 //
 // STATES (written by crates/brunovsky-robot/examples/bench_robots.rs): a line `n gx gy gz`, a
 // line of n armature values, then one line per state of 4n numbers: q, qd, qdd, tau.
@@ -21,9 +30,7 @@
 #include "pinocchio/algorithm/aba.hpp"
 #include "pinocchio/algorithm/crba.hpp"
 #include "pinocchio/algorithm/rnea.hpp"
-#include "pinocchio/multibody/data.hpp"
-#include "pinocchio/multibody/model.hpp"
-#include "pinocchio/parsers/urdf.hpp"
+#include "pinocchio/multibody.hpp"
 
 struct State {
   Eigen::VectorXd q, qd, qdd, tau;
@@ -50,12 +57,50 @@ static double best_time(const std::vector<State>& states, int rounds, double rou
 
 int main(int argc, char** argv) {
   if (argc != 6) {
-    std::cerr << "usage: pin_bench NAME URDF STATES ROUNDS ROUND_SECONDS\n";
+    std::cerr << "usage: pin_bench NAME MODEL STATES ROUNDS ROUND_SECONDS\n";
     return 2;
   }
   const std::string name = argv[1];
   pinocchio::Model model;
-  pinocchio::urdf::buildModel(argv[2], model);
+  {
+    std::ifstream mf(argv[2]);
+    pinocchio::JointIndex parent = 0;
+    int kind;
+    int count = 0;
+    while (mf >> kind) {
+      double v[25];
+      for (double& x : v) mf >> x;
+      if (!mf) {
+        std::cerr << "pin_bench: " << argv[2] << ": short line\n";
+        return 2;
+      }
+      Eigen::Vector3d axis(v[0], v[1], v[2]);
+      Eigen::Matrix3d r;
+      r << v[3], v[4], v[5], v[6], v[7], v[8], v[9], v[10], v[11];
+      Eigen::Vector3d p(v[12], v[13], v[14]);
+      Eigen::Vector3d com(v[16], v[17], v[18]);
+      Eigen::Matrix3d ic;
+      ic << v[19], v[20], v[21], v[20], v[22], v[23], v[21], v[23], v[24];
+      pinocchio::SE3 placement(r, p);
+      const std::string jn = "joint" + std::to_string(++count);
+      pinocchio::JointIndex id;
+      const bool ux = axis == Eigen::Vector3d::UnitX(), uy = axis == Eigen::Vector3d::UnitY(),
+                 uz = axis == Eigen::Vector3d::UnitZ();
+      if (kind == 0) {
+        if (ux) id = model.addJoint(parent, pinocchio::JointModelRX(), placement, jn);
+        else if (uy) id = model.addJoint(parent, pinocchio::JointModelRY(), placement, jn);
+        else if (uz) id = model.addJoint(parent, pinocchio::JointModelRZ(), placement, jn);
+        else id = model.addJoint(parent, pinocchio::JointModelRevoluteUnaligned(axis), placement, jn);
+      } else {
+        if (ux) id = model.addJoint(parent, pinocchio::JointModelPX(), placement, jn);
+        else if (uy) id = model.addJoint(parent, pinocchio::JointModelPY(), placement, jn);
+        else if (uz) id = model.addJoint(parent, pinocchio::JointModelPZ(), placement, jn);
+        else id = model.addJoint(parent, pinocchio::JointModelPrismaticUnaligned(axis), placement, jn);
+      }
+      model.appendBodyToJoint(id, pinocchio::Inertia(v[15], com, ic));
+      parent = id;
+    }
+  }
   std::ifstream in(argv[3]);
   int n;
   double gx, gy, gz;

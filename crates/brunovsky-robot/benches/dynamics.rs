@@ -1,12 +1,14 @@
 //! Benchmarks of the compiled robot models: inverse dynamics (compiled symbolic RNEA and the
-//! numeric RNEA), M/C/G, kinematics, building + compiling the Puma 560 model, and a 10 s RMRC
-//! run of the 7-joint Panda in ode45 mode.
+//! numeric RNEA), M/C/G, kinematics, forward dynamics (compiled ABA and the numeric one, DH and
+//! URDF models), building + compiling the Puma 560 model, and a 10 s RMRC run of the 7-joint
+//! Panda in ode45 mode. The side-by-side comparison with Pinocchio is
+//! `cargo xtask bench-compare --robots`.
 //!
 //! `cargo bench -p brunovsky-robot --bench dynamics -- --warm-up-time 1 --measurement-time 2`
 
 use std::hint::black_box;
 
-use brunovsky_robot::{Model, Robot, rnea};
+use brunovsky_robot::{Model, Robot, aba, rnea};
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::{DMatrix, DVector, Matrix4};
 
@@ -64,6 +66,33 @@ fn inverse_dynamics(c: &mut Criterion) {
     g.finish();
 }
 
+/// Forward dynamics: the compiled articulated-body program and the numeric (f64, allocating)
+/// spatial ABA, on the DH and the URDF models.
+fn forward_dynamics(c: &mut Criterion) {
+    let mut g = c.benchmark_group("forward_dynamics");
+    for file in ["puma560.toml", "panda.toml", "ur5.urdf", "panda.urdf"] {
+        let model = Model::new(load(file)).unwrap();
+        let n = model.dof();
+        let q: Vec<f64> = (0..n).map(|i| 0.3 + 0.1 * i as f64).collect();
+        let qd: Vec<f64> = (0..n).map(|i| 0.5 - 0.2 * i as f64).collect();
+        let tau: Vec<f64> = (0..n).map(|i| -4.0 + 1.5 * i as f64).collect();
+        let mut ws = model.compiled.workspace();
+        let mut qdd = vec![0.0; n];
+        g.bench_function(format!("compiled/{file}"), |b| {
+            b.iter(|| {
+                model
+                    .compiled
+                    .forward_dynamics(&mut ws, black_box(&q), black_box(&qd), black_box(&tau), &mut qdd);
+                black_box(&qdd);
+            })
+        });
+        g.bench_function(format!("numeric_aba/{file}"), |b| {
+            b.iter(|| black_box(aba(&model.robot, black_box(&q), &qd, &tau, model.robot.gravity)))
+        });
+    }
+    g.finish();
+}
+
 fn build(c: &mut Criterion) {
     let mut g = c.benchmark_group("build_and_compile");
     g.sample_size(10);
@@ -93,5 +122,5 @@ fn rmrc(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, inverse_dynamics, build, rmrc);
+criterion_group!(benches, inverse_dynamics, forward_dynamics, build, rmrc);
 criterion_main!(benches);

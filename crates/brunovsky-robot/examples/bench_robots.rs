@@ -5,8 +5,9 @@
 //!
 //! Writes `DIR/<robot>.urdf` (the URDF of each DH robot, `Robot::to_urdf`),
 //! `DIR/request.json` (for `benches/compare/pin_reference.py`: models, armature, gravity, states)
-//! and `DIR/<robot>.states` (for `benches/compare/pin_bench.cpp`: a line `n gx gy gz`, a line of
-//! armatures, one line of q, qd, qdd, tau per state)
+//! and, for `benches/compare/pin_bench.cpp`, `DIR/<robot>.states` (a line `n gx gy gz`, a line
+//! of armatures, one line of q, qd, qdd, tau per state) and `DIR/<robot>.model` (the chain, one
+//! body per line: kind, axis, placement, mass, centre of mass, inertia)
 //! and prints one JSON line per robot and kernel on stdout:
 //! `{"robot": ..., "kernel": "id" | "m" | "c" | "g" | "mcg" | "fd" | "numeric_id" | "numeric_fd",
 //! "seconds": best time per call}`; each kernel's time is the best of 7 rounds, each round a
@@ -99,6 +100,21 @@ fn main() {
             text += &format!("{} {} {} {}\n", line(&s.q), line(&s.qd), line(&s.qdd), line(&s.tau));
         }
         std::fs::write(dir.join(format!("{file}.states")), text).unwrap();
+        // the chain for pin_bench.cpp, one body per line: kind (0 revolute, 1 prismatic), axis,
+        // placement R (rows) and p, mass, centre of mass, inertia about it (xx xy xz yy yz zz)
+        let mut model_text = String::new();
+        for b in &robot.chain(false).bodies {
+            let (m, c, ic) = b.inertia.parts();
+            let mut v = vec![if b.kind == brunovsky_robot::JointType::Revolute { 0.0 } else { 1.0 }];
+            v.extend(b.axis);
+            v.extend(b.placement.r.iter().flatten());
+            v.extend(b.placement.p);
+            v.push(m);
+            v.extend(c);
+            v.extend([ic[0][0], ic[0][1], ic[0][2], ic[1][1], ic[1][2], ic[2][2]]);
+            model_text += &(line(&v) + "\n");
+        }
+        std::fs::write(dir.join(format!("{file}.model")), model_text).unwrap();
         specs.push(json!({
             "name": file,
             "urdf": urdf,

@@ -320,6 +320,20 @@ impl<S: Scalar> Inertia6<S> {
     }
 }
 
+impl Inertia6<f64> {
+    /// Mass $m$, centre of mass $c = h/m$ ($0$ for a massless body) and the tensor about the
+    /// centre of mass $I_c = I_o + m[c]_\times^2$ (rows), in the same frame.
+    pub fn parts(&self) -> (f64, [f64; 3], [[f64; 3]; 3]) {
+        let m = self.m;
+        let c = if m > 0.0 { self.h.map(|h| h / m) } else { [0.0; 3] };
+        let cc = dot3(&c, &c);
+        let ic = std::array::from_fn(|a| {
+            std::array::from_fn(|b| self.io[a][b] - m * (if a == b { cc } else { 0.0 } - c[a] * c[b]))
+        });
+        (m, c, ic)
+    }
+}
+
 fn transpose3<S: Scalar>(r: &M3<S>) -> M3<S> {
     std::array::from_fn(|i| std::array::from_fn(|j| r[j][i].clone()))
 }

@@ -52,21 +52,17 @@ fn inertial_in(x_body_link: &Placement<f64>, inertial: &urdf_rs::Inertial) -> In
 
 /// Back from $(m, h, I_o)$ to mass, centre of mass and the tensor about it.
 fn split(i: &Inertia6<f64>) -> (f64, [f64; 3], Inertia) {
-    let m = i.m;
-    let c = if m > 0.0 { i.h.map(|h| h / m) } else { [0.0; 3] };
-    let cc = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
-    // I_c = I_o + m [c]^2 = I_o - m (|c|^2 I - c c^T)
-    let ic = |a: usize, b: usize| i.io[a][b] - m * (if a == b { cc } else { 0.0 } - c[a] * c[b]);
+    let (m, c, ic) = i.parts();
     (
         m,
         c,
         Inertia {
-            xx: ic(0, 0),
-            yy: ic(1, 1),
-            zz: ic(2, 2),
-            xy: ic(0, 1),
-            yz: ic(1, 2),
-            xz: ic(0, 2),
+            xx: ic[0][0],
+            yy: ic[1][1],
+            zz: ic[2][2],
+            xy: ic[0][1],
+            yz: ic[1][2],
+            xz: ic[0][2],
         },
     )
 }

@@ -15,9 +15,11 @@
 //!    from Python, so each call includes the binding's overhead (printed beside: the cost of a
 //!    Python call that does nothing).
 //! 3. Pinocchio from C++ (unless `--skip-cpp`): `benches/compare/pin_bench.cpp` compiled with
-//!    `-O3 -march=native` against the wheel's headers and `libpinocchio_*.so` (under its
-//!    `cmeel.prefix`) and Debian's `libeigen3-dev`, timed the same way. This is the comparison
-//!    the targets are about; the build takes a few minutes once and is cached.
+//!    `-O3 -march=native` against the wheel's headers and `libpinocchio_default.so` (under its
+//!    `cmeel.prefix`) and Debian's `libeigen3-dev`, timed the same way, on the model built from
+//!    the same chain (`<robot>.model`; the wheel has no urdfdom headers for the C++ URDF
+//!    parser). This is the comparison the targets are about; the build takes a few minutes
+//!    once and is cached.
 //!
 //! Prints the table of ratios ours / Pinocchio against the targets (inverse dynamics <= 0.5,
 //! M + C + G <= 1, forward dynamics <= 1; the others reported) and writes every measurement to
@@ -150,7 +152,7 @@ fn build_cpp(root: &Path, prefix: &Path) -> Result<PathBuf> {
         .arg(&exe)
         .arg(format!("-L{}", lib.display()))
         .arg(format!("-Wl,-rpath,{}", lib.display()))
-        .args(["-lpinocchio_parsers", "-lpinocchio_default", "-lurdfdom_model", "-lconsole_bridge"])
+        .arg("-lpinocchio_default")
         .status()
         .context("running g++")?;
     if !status.success() {
@@ -220,18 +222,12 @@ pub fn run(root: &Path, args: &[String]) -> Result<()> {
     if let (Some(py), false) = (&python, opts.skip_cpp) {
         match cmeel_prefix(py).and_then(|p| build_cpp(root, &p)) {
             Ok(exe) => {
-                let robots_dir = root.join("robots");
                 for r in ROBOTS {
-                    let urdf = if r.ends_with(".urdf") {
-                        robots_dir.join(r)
-                    } else {
-                        dir.join(r.replace(".toml", ".urdf"))
-                    };
                     let (rounds, round_s) = if opts.quick { ("3", "0.005") } else { ("7", "0.02") };
                     let rows = json_lines(
                         Command::new(&exe)
                             .arg(r)
-                            .arg(&urdf)
+                            .arg(dir.join(format!("{r}.model")))
                             .arg(dir.join(format!("{r}.states")))
                             .args([rounds, round_s]),
                     )?;
