@@ -1,13 +1,16 @@
 //! The symbolic model compiled to straight-line numeric programs (brunovsky-sym's
 //! [`FastProgram`]: native code where available, the interpreter otherwise).
 //!
-//! Five programs, each computing its shared subexpressions once:
+//! Nine programs, each computing its shared subexpressions once:
 //! - kinematics $q \mapsto (T_e, J)$ (12 + 6n outputs: the top three rows of $T_e$ row-major,
 //!   then $J$ row-major);
 //! - the analytic Jacobian $q \mapsto J_a$;
 //! - the link frames $q \mapsto (T_1, \dots, T_n)$;
-//! - dynamics $(q, \dot q) \mapsto (M, C, G)$ ($2n^2 + n$ outputs);
-//! - inverse dynamics $(q, \dot q, \ddot q) \mapsto \tau$ (the symbolic RNEA).
+//! - dynamics $(q, \dot q) \mapsto (M, C, G)$ ($2n^2 + n$ outputs), and each of the three on its
+//!   own: $q \mapsto M$, $(q, \dot q) \mapsto C$, $q \mapsto G$;
+//! - inverse dynamics $(q, \dot q, \ddot q) \mapsto \tau$ (the symbolic RNEA);
+//! - forward dynamics $(q, \dot q, \tau) \mapsto \ddot q$ (the symbolic articulated-body
+//!   algorithm).
 //!
 //! Evaluation allocates nothing: every method writes into caller storage and uses the scratch of
 //! a [`Workspace`] (one per thread).
@@ -29,6 +32,10 @@ pub struct CompiledModel {
     frames: FastProgram,
     dynamics: FastProgram,
     inverse: FastProgram,
+    forward: FastProgram,
+    mass: FastProgram,
+    coriolis: FastProgram,
+    gravity: FastProgram,
     /// Wall time spent compiling (lowering and native code generation).
     pub compile_time: Duration,
 }
@@ -43,7 +50,25 @@ pub struct Workspace {
     s_frames: Vec<f64>,
     s_dyn: Vec<f64>,
     s_inv: Vec<f64>,
+    s_fwd: Vec<f64>,
+    s_mass: Vec<f64>,
+    s_cor: Vec<f64>,
+    s_grav: Vec<f64>,
 }
+
+/// The names of the programs in the order of [`CompiledModel::op_counts`] and
+/// [`CompiledModel::backends`].
+pub const PROGRAMS: [&str; 9] = [
+    "kinematics",
+    "analytic Jacobian",
+    "frames",
+    "M, C, G",
+    "inverse dynamics",
+    "forward dynamics",
+    "M",
+    "C",
+    "G",
+];
 
 fn fast(exprs: &[Expr], inputs: &[Symbol]) -> Result<FastProgram, RobotError> {
     Ok(FastProgram::new(compile(exprs, inputs)?))
@@ -61,6 +86,7 @@ impl CompiledModel {
         let q = model.q.clone();
         let qqd: Vec<Symbol> = model.q.iter().chain(&model.qd).cloned().collect();
         let all: Vec<Symbol> = qqd.iter().chain(&model.qdd).cloned().collect();
+        let fwd_in: Vec<Symbol> = qqd.iter().chain(&model.tau_in).cloned().collect();
         let mut kin = model.end_effector.entries();
         kin.extend(model.jacobian.iter().flatten().cloned());
         let ana: Vec<Expr> = model.analytic_jacobian.iter().flatten().cloned().collect();
@@ -68,6 +94,8 @@ impl CompiledModel {
         let mut dynamics: Vec<Expr> = model.mass_matrix.iter().flatten().cloned().collect();
         dynamics.extend(model.coriolis.iter().flatten().cloned());
         dynamics.extend(model.gravity.iter().cloned());
+        let mass: Vec<Expr> = model.mass_matrix.iter().flatten().cloned().collect();
+        let coriolis: Vec<Expr> = model.coriolis.iter().flatten().cloned().collect();
         let out = CompiledModel {
             n,
             kinematics: fast(&kin, &q)?,
@@ -75,6 +103,10 @@ impl CompiledModel {
             frames: fast(&frames, &q)?,
             dynamics: fast(&dynamics, &qqd)?,
             inverse: fast(&model.tau, &all)?,
+            forward: fast(&model.forward, &fwd_in)?,
+            mass: fast(&mass, &q)?,
+            coriolis: fast(&coriolis, &qqd)?,
+            gravity: fast(&model.gravity, &q)?,
             compile_time: Duration::ZERO,
         };
         Ok(CompiledModel {
@@ -88,28 +120,30 @@ impl CompiledModel {
         self.n
     }
 
-    /// Instruction counts of the five programs: kinematics, analytic Jacobian, frames, dynamics,
-    /// inverse dynamics.
-    pub fn op_counts(&self) -> [usize; 5] {
+    fn programs(&self) -> [&FastProgram; 9] {
         [
-            self.kinematics.program().n_ops(),
-            self.analytic.program().n_ops(),
-            self.frames.program().n_ops(),
-            self.dynamics.program().n_ops(),
-            self.inverse.program().n_ops(),
+            &self.kinematics,
+            &self.analytic,
+            &self.frames,
+            &self.dynamics,
+            &self.inverse,
+            &self.forward,
+            &self.mass,
+            &self.coriolis,
+            &self.gravity,
         ]
     }
 
-    /// The backends the five programs run on (native code unless the host or a program is not
-    /// supported by the JIT), in the order of [`CompiledModel::op_counts`].
-    pub fn backends(&self) -> [brunovsky_sym::Backend; 5] {
-        [
-            self.kinematics.backend(),
-            self.analytic.backend(),
-            self.frames.backend(),
-            self.dynamics.backend(),
-            self.inverse.backend(),
-        ]
+    /// Instruction counts of the nine programs, in the order of [`PROGRAMS`].
+    pub fn op_counts(&self) -> [usize; 9] {
+        self.programs().map(|p| p.program().n_ops())
+    }
+
+
+    /// The backends the nine programs run on (native code unless the host or a program is not
+    /// supported by the JIT), in the order of [`PROGRAMS`].
+    pub fn backends(&self) -> [brunovsky_sym::Backend; 9] {
+        self.programs().map(|p| p.backend())
     }
 
     /// Scratch sized for this model.
@@ -123,6 +157,10 @@ impl CompiledModel {
             s_frames: vec![0.0; self.frames.scratch_len()],
             s_dyn: vec![0.0; self.dynamics.scratch_len()],
             s_inv: vec![0.0; self.inverse.scratch_len()],
+            s_fwd: vec![0.0; self.forward.scratch_len()],
+            s_mass: vec![0.0; self.mass.scratch_len()],
+            s_cor: vec![0.0; self.coriolis.scratch_len()],
+            s_grav: vec![0.0; self.gravity.scratch_len()],
         }
     }
 
@@ -273,5 +311,75 @@ impl CompiledModel {
         ws.input[n..2 * n].copy_from_slice(qd);
         ws.input[2 * n..3 * n].copy_from_slice(qdd);
         self.inverse.eval(&ws.input, &mut ws.s_inv, tau);
+    }
+
+    /// Forward dynamics $\ddot q = M(q)^{-1}(\tau - C(q,\dot q)\dot q - G(q))$ into `qdd`, the
+    /// exact inverse of [`CompiledModel::inverse_dynamics`] (armature included, no friction:
+    /// pass $\tau - F(\dot q)$ with [`crate::Robot::friction`] to include it). The program is the
+    /// articulated-body algorithm on expressions, compiled.
+    ///
+    /// # Panics
+    /// On wrong lengths.
+    #[track_caller]
+    pub fn forward_dynamics(&self, ws: &mut Workspace, q: &[f64], qd: &[f64], tau: &[f64], qdd: &mut [f64]) {
+        let n = self.n;
+        self.check("q", q);
+        self.check("qd", qd);
+        self.check("tau", tau);
+        self.check("qdd", qdd);
+        ws.input[..n].copy_from_slice(q);
+        ws.input[n..2 * n].copy_from_slice(qd);
+        ws.input[2 * n..3 * n].copy_from_slice(tau);
+        self.forward.eval(&ws.input, &mut ws.s_fwd, qdd);
+    }
+
+    /// $M(q)$ alone into `m` (n x n).
+    ///
+    /// # Panics
+    /// On wrong lengths or shapes.
+    #[track_caller]
+    pub fn mass_matrix(&self, ws: &mut Workspace, q: &[f64], m: &mut DMatrix<f64>) {
+        let n = self.n;
+        self.check("q", q);
+        assert!(m.shape() == (n, n), "CompiledModel::mass_matrix: m must be n x n");
+        let out = &mut ws.out[..n * n];
+        self.mass.eval(q, &mut ws.s_mass, out);
+        for r in 0..n {
+            for k in 0..n {
+                m[(r, k)] = out[r * n + k];
+            }
+        }
+    }
+
+    /// $C(q, \dot q)$ alone into `c` (n x n).
+    ///
+    /// # Panics
+    /// On wrong lengths or shapes.
+    #[track_caller]
+    pub fn coriolis(&self, ws: &mut Workspace, q: &[f64], qd: &[f64], c: &mut DMatrix<f64>) {
+        let n = self.n;
+        self.check("q", q);
+        self.check("qd", qd);
+        assert!(c.shape() == (n, n), "CompiledModel::coriolis: c must be n x n");
+        ws.input[..n].copy_from_slice(q);
+        ws.input[n..2 * n].copy_from_slice(qd);
+        let out = &mut ws.out[..n * n];
+        self.coriolis.eval(&ws.input[..2 * n], &mut ws.s_cor, out);
+        for r in 0..n {
+            for k in 0..n {
+                c[(r, k)] = out[r * n + k];
+            }
+        }
+    }
+
+    /// $G(q)$ alone into `g`.
+    ///
+    /// # Panics
+    /// On wrong lengths.
+    #[track_caller]
+    pub fn gravity(&self, ws: &mut Workspace, q: &[f64], g: &mut [f64]) {
+        self.check("q", q);
+        self.check("g", g);
+        self.gravity.eval(q, &mut ws.s_grav, g);
     }
 }
