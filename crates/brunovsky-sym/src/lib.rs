@@ -38,6 +38,7 @@ mod print;
 mod rational;
 pub mod scalar;
 mod simplify;
+pub mod taylor;
 pub mod zero;
 
 pub use calculus::{DIFF_MEMO_MAX_ENTRIES, clear_diff_memo, gradient, jacobian};
@@ -59,6 +60,7 @@ pub use parse::parse;
 pub use position::line_col;
 pub use scalar::Scalar;
 pub use simplify::{EXPANSION_BUDGET, SIMPLIFY_MEMO_MAX_ENTRIES};
+pub use taylor::Taylor;
 pub use zero::{ZeroMethod, ZeroVerdict};
 
 /// The README's example, compiled and run as a doctest.
