@@ -13,6 +13,7 @@ mod error;
 mod linearize;
 mod rmrc;
 mod robot;
+mod robot_elastic;
 mod simulate;
 mod simulate_mimo;
 mod sweep;
@@ -198,7 +199,7 @@ enum Command {
     Codegen(codegen::CodegenArgs),
     /// A serial-chain robot file: pose T, Jacobian J, and M, C, G at a configuration; or its flexible-joint system file.
     #[command(
-        after_help = "Examples:\n  brunovsky robot robots/puma560.toml --q 0,pi/4,pi,0,pi/4,0 --format json\n  brunovsky robot two_link.toml --flexible-system --stiffness 100,100"
+        after_help = "Examples:\n  brunovsky robot robots/puma560.toml --q 0,pi/4,pi,0,pi/4,0 --format json\n  brunovsky robot two_link.toml --flexible-system --stiffness 100,100\n  brunovsky robot robots/panda.toml --elastic 500 --motor-inertia 0.1 --x 0,0.3,0,-1.5,0,1.8,0.7,0,0,0,0,0,0,0,0,0.3,0,-1.5,0,1.8,0.7,0,0,0,0,0,0,0 --v 0,0,0,0,0,0,0 --format json\n  brunovsky robot robots/panda.toml --elastic 500 --motor-inertia 0.1 --simulate --poles -10,-10,-10,-10 --x0 0.1,0.3,0,-1.5,0,1.8,0.7,0,0,0,0,0,0,0,0.1,0.3,0,-1.5,0,1.8,0.7,0,0,0,0,0,0,0 --setpoint 0,0.3,0,-1.5,0,1.8,0.7 --t-end 2 --format text"
     )]
     Robot {
         /// The robot file (TOML, see crates/brunovsky-robot).
@@ -215,10 +216,40 @@ enum Command {
         /// Joint stiffnesses k1,..,kn (N m/rad) for --flexible-system.
         #[arg(long, allow_hyphen_values = true)]
         stiffness: Option<String>,
-        /// Motor inertias at the link side for --flexible-system (default: G^2 Jm of the file).
+        /// Motor inertias at the link side for --flexible-system or --elastic (default: G^2 Jm of the file; one value for all joints with --elastic).
         #[arg(long = "motor-inertia", allow_hyphen_values = true)]
         motor_inertia: Option<String>,
-        /// Output format: text or json.
+        /// The elastic-joint arm (Spong's model, any number of joints) with joint stiffnesses K1,..,Kn (one value: every joint): its linearizing law at --x, or --simulate.
+        #[arg(long, allow_hyphen_values = true)]
+        elastic: Option<String>,
+        /// State of the elastic arm q,qd,theta,thetad (4n values) for --elastic.
+        #[arg(long, allow_hyphen_values = true)]
+        x: Option<String>,
+        /// New input v of the law u = A^-1 (v - b) for --elastic (n values, default 0).
+        #[arg(long, allow_hyphen_values = true)]
+        v: Option<String>,
+        /// Simulate the elastic arm's feedback-linearized closed loop beside its linear model.
+        #[arg(long)]
+        simulate: bool,
+        /// Four poles of every joint's chain of integrators (--simulate).
+        #[arg(long, allow_hyphen_values = true)]
+        poles: Option<String>,
+        /// Initial state q,qd,theta,thetad (--simulate).
+        #[arg(long, allow_hyphen_values = true)]
+        x0: Option<String>,
+        /// End time (--simulate).
+        #[arg(long = "t-end")]
+        t_end: Option<f64>,
+        /// Output interval (--simulate; default t-end/1000).
+        #[arg(long = "dt-out")]
+        dt_out: Option<f64>,
+        /// Joint setpoint to regulate to, or the centre of --track (--simulate; default 0).
+        #[arg(long, allow_hyphen_values = true)]
+        setpoint: Option<String>,
+        /// Track setpoint + AMPLITUDE sin(OMEGA t) on every joint (--simulate): `AMPLITUDE,OMEGA`.
+        #[arg(long, allow_hyphen_values = true)]
+        track: Option<String>,
+        /// Output format: text or json (csv with --simulate).
         #[arg(long, value_enum, default_value_t = Format::Text)]
         format: Format,
     },
@@ -451,6 +482,16 @@ fn run(cli: Cli) -> Result<(String, u8)> {
             flexible_system,
             stiffness,
             motor_inertia,
+            elastic,
+            x,
+            v,
+            simulate,
+            poles,
+            x0,
+            t_end,
+            dt_out,
+            setpoint,
+            track,
             format,
         } => {
             let o = robot::RobotOpts {
@@ -460,6 +501,16 @@ fn run(cli: Cli) -> Result<(String, u8)> {
                 flexible_system,
                 stiffness: stiffness.as_deref(),
                 motor_inertia: motor_inertia.as_deref(),
+                elastic: elastic.as_deref(),
+                x: x.as_deref(),
+                v: v.as_deref(),
+                simulate,
+                poles: poles.as_deref(),
+                x0: x0.as_deref(),
+                t_end,
+                dt_out,
+                setpoint: setpoint.as_deref(),
+                track: track.as_deref(),
                 format,
             };
             (robot::run(&o)?, 0)

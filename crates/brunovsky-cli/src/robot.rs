@@ -1,5 +1,6 @@
 //! `brunovsky robot FILE`: the pose, Jacobian and dynamics matrices of a robot file at one
-//! configuration, or (`--flexible-system`) the flexible-joint system file generated from it.
+//! configuration, or (`--flexible-system`) the flexible-joint system file generated from it, or
+//! (`--elastic`) the elastic-joint arm's linearizing law at a state and its closed loop.
 
 use brunovsky_robot::{Model, Robot, RobotError};
 use serde_json::{Value, json};
@@ -22,15 +23,35 @@ pub struct RobotOpts<'a> {
     pub stiffness: Option<&'a str>,
     /// `--motor-inertia`.
     pub motor_inertia: Option<&'a str>,
+    /// `--elastic` (joint stiffnesses, one value or one per joint).
+    pub elastic: Option<&'a str>,
+    /// `--x` (state q, qd, theta, thetad of the elastic arm).
+    pub x: Option<&'a str>,
+    /// `--v` (new input of the law, default 0).
+    pub v: Option<&'a str>,
+    /// `--simulate`.
+    pub simulate: bool,
+    /// `--poles` (four, for every joint's chain of integrators).
+    pub poles: Option<&'a str>,
+    /// `--x0`.
+    pub x0: Option<&'a str>,
+    /// `--t-end`.
+    pub t_end: Option<f64>,
+    /// `--dt-out`.
+    pub dt_out: Option<f64>,
+    /// `--setpoint` (joint values to regulate to, or the centre of `--track`; default 0).
+    pub setpoint: Option<&'a str>,
+    /// `--track AMPLITUDE,OMEGA`: track setpoint + amplitude sin(omega t) on every joint.
+    pub track: Option<&'a str>,
     /// Output format.
     pub format: Format,
 }
 
-fn robot_err(e: RobotError) -> CliError {
+pub(crate) fn robot_err(e: RobotError) -> CliError {
     CliError::Analysis(e.to_string())
 }
 
-fn vec_for(arg: &str, text: &str, robot: &Robot) -> Result<Vec<f64>> {
+pub(crate) fn vec_for(arg: &str, text: &str, robot: &Robot) -> Result<Vec<f64>> {
     let v = args::vector(arg, text)?;
     if v.len() != robot.dof() {
         return Err(CliError::arg(
@@ -46,7 +67,7 @@ fn vec_for(arg: &str, text: &str, robot: &Robot) -> Result<Vec<f64>> {
     Ok(v)
 }
 
-fn rows(m: &nalgebra::DMatrix<f64>) -> Value {
+pub(crate) fn rows(m: &nalgebra::DMatrix<f64>) -> Value {
     Value::Array(
         (0..m.nrows())
             .map(|i| json!((0..m.ncols()).map(|j| m[(i, j)] + 0.0).collect::<Vec<f64>>()))
@@ -54,7 +75,7 @@ fn rows(m: &nalgebra::DMatrix<f64>) -> Value {
     )
 }
 
-fn text_matrix(out: &mut String, name: &str, m: &nalgebra::DMatrix<f64>) {
+pub(crate) fn text_matrix(out: &mut String, name: &str, m: &nalgebra::DMatrix<f64>) {
     out.push_str(&format!("{name} =\n"));
     for i in 0..m.nrows() {
         let row: Vec<String> = (0..m.ncols()).map(|j| format!("{:>12.6}", m[(i, j)])).collect();
@@ -65,6 +86,26 @@ fn text_matrix(out: &mut String, name: &str, m: &nalgebra::DMatrix<f64>) {
 /// Runs `brunovsky robot`.
 pub fn run(o: &RobotOpts<'_>) -> Result<String> {
     let robot = Robot::load(o.file).map_err(robot_err)?;
+    if let Some(k) = o.elastic {
+        return crate::robot_elastic::run(o, &robot, k);
+    }
+    for (given, name) in [
+        (o.x.is_some(), "--x"),
+        (o.v.is_some(), "--v"),
+        (o.simulate, "--simulate"),
+        (o.poles.is_some(), "--poles"),
+        (o.x0.is_some(), "--x0"),
+        (o.t_end.is_some(), "--t-end"),
+        (o.setpoint.is_some(), "--setpoint"),
+        (o.track.is_some(), "--track"),
+    ] {
+        if given {
+            return Err(CliError::arg(
+                name,
+                "only with --elastic K1,..,Kn (the elastic-joint arm's law or closed loop)",
+            ));
+        }
+    }
     if o.flexible_system {
         if o.q.is_some() || o.qd.is_some() {
             return Err(CliError::arg(
@@ -75,6 +116,16 @@ pub fn run(o: &RobotOpts<'_>) -> Result<String> {
         let k = o.stiffness.ok_or_else(|| {
             CliError::arg("--stiffness", "required with --flexible-system: one stiffness per joint (N m/rad), e.g. `--stiffness 100,100`")
         })?;
+        if robot.dof() > 2 {
+            return Err(CliError::arg(
+                "--flexible-system",
+                format!(
+                    "`{}` has {} joints; the flexible-joint system file writes M^-1 in closed form for 1 or 2 joints only: use `--elastic K1,..,Kn` for the numeric law of any size",
+                    robot.name,
+                    robot.dof()
+                ),
+            ));
+        }
         let k = vec_for("--stiffness", k, &robot)?;
         let jm = o
             .motor_inertia

@@ -34,6 +34,8 @@
 
 pub mod compiled;
 pub mod control;
+mod dh_generic;
+pub mod elastic;
 pub mod error;
 pub mod file;
 pub mod flexible;
