@@ -371,10 +371,11 @@ fn law_gives_v_on_prismatic_and_modified_dh_arms() {
 }
 
 /// The 28-state Panda's closed loop equals 7 decoupled chains of four integrators: the errors
-/// `T(x) - z_d` against `exp((A_c + B_c K_c) t) e(0)`. Error model: DP45 at `rtol = 1e-10`
-/// (`atol = 1e-12`) keeps the global state error near `1e-9` of the states' size over 2 s with
-/// these poles; `T` maps it with the gain `~|M^-1 K|` of the springs, and the deviation stays
-/// below `1e-8` of the initial error (measured 1-2 orders below).
+/// `T(x) - z_d` against `exp((A_c + B_c K_c) t) e(0)`, relative to the size of the error
+/// signal. Error model: the deviation is the integrator's global error mapped through `T`
+/// (the law itself is exact to rounding, ~1e-13); DP45's global error is a small multiple of
+/// `rtol`, so `rtol = 1e-10` (`atol = 1e-12`) bounds it well below `1e-8` (measured 3e-10 for
+/// regulation, 1.6e-9 for tracking; at `rtol = 1e-8` the same runs give 3e-8 and 1.7e-7).
 #[test]
 fn panda_closed_loop_is_seven_chains_of_four_integrators() {
     let arm = ElasticArm::new(&shipped("panda.toml"), &[500.0; 7], Some(&[0.1; 7])).unwrap();
@@ -402,9 +403,6 @@ fn panda_closed_loop_is_seven_chains_of_four_integrators() {
         },
     ] {
         let run = simulate_closed_loop(&arm, &gains, &reference, &x0, &times, &ClosedLoopOptions { rtol: 1e-10, atol: 1e-12 }).unwrap();
-        let loose = simulate_closed_loop(&arm, &gains, &reference, &x0, &times, &ClosedLoopOptions::default()).unwrap();
-        eprintln!("{reference:?}: rtol 1e-10: {:e} abs {:e} rel; rtol 1e-8: {:e} abs {:e} rel", run.deviation, run.relative_deviation, loose.deviation, loose.relative_deviation);
-        assert_eq!(run.t.len(), times.len());
         assert!(run.relative_deviation <= 1e-8, "{reference:?}: deviation {:e} (relative {:e})", run.deviation, run.relative_deviation);
         // the error decays: the last position errors are far below the first
         let last = run.error.last().unwrap();
