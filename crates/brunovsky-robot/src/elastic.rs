@@ -12,7 +12,7 @@
 //! $K = \operatorname{diag} K_i$, $B = \operatorname{diag} B_i$, the state
 //! $x = (q, \dot q, \theta, \dot\theta) \in \mathbb{R}^{4n}$ and the motor torques $u \in \mathbb{R}^n$.
 //! Any number of joints, revolute or prismatic, standard or modified DH: the links are a
-//! chain (`Chain::from_robot`).
+//! [`Chain`] ([`Robot::chain`], DH tables and URDF files alike).
 //!
 //! # The linearizing law
 //! The outputs $y = q$ have the vector relative degree $(4, \dots, 4)$: differentiating the link
@@ -26,7 +26,7 @@
 //! $u = A^{-1}(v - b) = B K^{-1}(M v + r_2 + K\ddot q) + K(\theta - q)$ makes $q^{(4)} = v$, and the
 //! normal-form coordinates are $z = T(x) = (q, \dot q, \ddot q, q^{(3)})$. At a state:
 //!
-//! 1. $M(q)$ by the composite-rigid-body algorithm (`Chain::crba`) and its Cholesky factor;
+//! 1. $M(q)$ by the composite-rigid-body algorithm ([`spatial::crba`]; the passes are [`spatial::rnea`] over `f64` and Taylor series) and its Cholesky factor;
 //! 2. $\ddot q = M^{-1}\bigl(K(\theta - q) - \mathrm{rnea}(q, \dot q, 0)\bigr)$ (one `f64` pass);
 //! 3. $q^{(3)} = M^{-1}\bigl(K(\dot\theta - \dot q) - r_1\bigr)$, $r_1$ the $t^1$ coefficient of
 //!    RNEA over degree-1 Taylor series $q(t), \dot q(t), \ddot q(t)$ with $q^{(3)} = 0$;
@@ -55,9 +55,10 @@
 
 use brunovsky_ode::{DormandPrince45, Integrator, Stats};
 use brunovsky_sym::Taylor;
-use nalgebra::{Complex, DMatrix, DVector, Matrix4, Vector4};
+use nalgebra::{Complex, DMatrix, DVector, Matrix3, Matrix4, Vector3, Vector4};
 
 use crate::robot::{JointType, Robot};
+use crate::spatial::{self, Chain};
 use crate::RobotError;
 
 /// The label of every value computed by the Taylor-mode RNEA.
@@ -69,7 +70,7 @@ pub const METHOD_STRUCTURE: &str = "structure";
 /// Spong's elastic-joint model of a serial chain (see the [module documentation](self)).
 #[derive(Debug, Clone)]
 pub struct ElasticArm {
-    chain: Links,
+    chain: Chain,
     k: Vec<f64>,
     b: Vec<f64>,
 }
@@ -185,7 +186,7 @@ fn chol_solve(l: &[f64], n: usize, b: &mut [f64]) {
 }
 
 impl ElasticArm {
-    /// The elastic-joint model of `robot` with joint stiffnesses `stiffness` (N m/rad or N/m, one
+    /// The elastic-joint model of `robot` (any geometry: DH table or URDF) with joint stiffnesses `stiffness` (N m/rad or N/m, one
     /// per joint) and motor inertias `motor_inertia` (link side; `None`: $G_i^2 J_{m,i}$ of the
     /// robot file).
     ///
@@ -205,13 +206,21 @@ impl ElasticArm {
         };
         check_positive("stiffness K", stiffness, robot.dof())?;
         check_positive(what_b, &b, robot.dof())?;
-        ElasticArm::from_links(Links::from_robot(robot), stiffness, &b)
+        ElasticArm::from_chain(robot.chain(false), stiffness, &b)
     }
 
-    fn from_links(chain: Links, stiffness: &[f64], motor_inertia: &[f64]) -> Result<Self, RobotError> {
+    /// The elastic-joint model of the links `chain` (their armature is dropped: the rotor
+    /// inertia is the motor side's `motor_inertia`).
+    ///
+    /// # Errors
+    /// As [`ElasticArm::new`].
+    pub fn from_chain(mut chain: Chain, stiffness: &[f64], motor_inertia: &[f64]) -> Result<Self, RobotError> {
         let n = chain.dof();
         check_positive("stiffness K", stiffness, n)?;
         check_positive("motor inertia B", motor_inertia, n)?;
+        for body in &mut chain.bodies {
+            body.armature = 0.0;
+        }
         Ok(ElasticArm {
             chain,
             k: stiffness.to_vec(),
@@ -222,6 +231,11 @@ impl ElasticArm {
     /// Number of joints $n$ (the state has $4n$ entries, the input $n$).
     pub fn dof(&self) -> usize {
         self.chain.dof()
+    }
+
+    /// The link chain (armature removed).
+    pub fn chain(&self) -> &Chain {
+        &self.chain
     }
 
     /// The joint stiffnesses $K_i$.
@@ -460,69 +474,50 @@ impl ElasticArm {
     }
 }
 
-/// The links of the arm (armature dropped: the rotor inertia is the motor side's $B$).
-#[derive(Debug, Clone)]
-struct Links(Robot);
-
-impl Links {
-    fn from_robot(robot: &Robot) -> Links {
-        Links(robot.clone())
-    }
-    fn dof(&self) -> usize {
-        self.0.dof()
-    }
+/// The link-side inverse dynamics $\tau = M(q)\ddot q + c(q, \dot q) + g(q)$ of `chain`
+/// (gravity included, no armature in an [`ElasticArm`]'s chain), over any scalar.
+fn link_rnea<S: brunovsky_sym::Scalar>(chain: &Chain, q: &[S], qd: &[S], qdd: &[S]) -> Vec<S> {
+    spatial::rnea(chain, q, qd, qdd, chain.gravity)
 }
 
-/// The link-side inverse dynamics $\tau = M(q)\ddot q + c(q, \dot q) + g(q)$ (gravity
-/// included, no armature), over any scalar.
-fn link_rnea<S: brunovsky_sym::Scalar>(chain: &Links, q: &[S], qd: &[S], qdd: &[S]) -> Vec<S> {
-    crate::dh_generic::rnea_dh(&chain.0, q, qd, qdd, chain.0.gravity, false)
-}
-
-/// $M(q)$ of the links.
-fn link_crba(chain: &Links, q: &[f64]) -> DMatrix<f64> {
-    crate::dh_generic::mass_matrix_dh(&chain.0, q, false)
+/// $M(q)$ of `chain` by the composite-rigid-body algorithm.
+fn link_crba(chain: &Chain, q: &[f64]) -> DMatrix<f64> {
+    let rows = spatial::crba(chain, q);
+    let n = rows.len();
+    DMatrix::from_fn(n, n, |i, j| rows[i][j])
 }
 
 /// What the structural verdict reads of one body.
 struct BodyParams {
     mass: f64,
     /// Inertia about the centre of mass.
-    inertia_com: nalgebra::Matrix3<f64>,
+    inertia_com: Matrix3<f64>,
     /// $s^T I s$: the inertia the joint's motion moves.
     moved: f64,
 }
 
-fn body_params(chain: &Links) -> Vec<BodyParams> {
-    use crate::robot::{DhConvention, snapped_cos_sin};
-    use nalgebra::Vector3;
-    let r = &chain.0;
-    r.joints
+fn body_params(chain: &Chain) -> Vec<BodyParams> {
+    chain
+        .bodies
         .iter()
-        .map(|j| {
-            // the joint axis and the centre of mass relative to a point on the axis, in link
-            // frame i (both independent of q)
-            let (axis, c) = match r.convention {
-                DhConvention::Modified => (Vector3::z(), Vector3::from(j.com)),
-                DhConvention::Standard => {
-                    let (ca, sa) = snapped_cos_sin(j.alpha);
-                    (
-                        Vector3::new(0.0, sa, ca),
-                        Vector3::from(j.com) + Vector3::new(j.a, j.d * sa, j.d * ca),
-                    )
-                }
+        .map(|b| {
+            let m = b.inertia.m;
+            let io = Matrix3::from_fn(|i, j| b.inertia.io[i][j]);
+            let h = Vector3::from(b.inertia.h);
+            // I_c = I_o + m [c]x^2 = I_o - (|h|^2 1 - h h^T) / m
+            let inertia_com = if m > 0.0 {
+                io - (Matrix3::identity() * h.norm_squared() - h * h.transpose()) / m
+            } else {
+                io
             };
-            let ic = j.inertia.matrix();
-            let moved = match j.kind {
-                JointType::Prismatic => j.mass,
-                JointType::Revolute => {
-                    let about = ic + (nalgebra::Matrix3::identity() * c.norm_squared() - c * c.transpose()) * j.mass;
-                    (axis.transpose() * about * axis)[(0, 0)]
-                }
+            let a = Vector3::from(b.axis);
+            let moved = match b.kind {
+                JointType::Prismatic => m * a.norm_squared(),
+                JointType::Revolute => (a.transpose() * io * a)[(0, 0)],
             };
             BodyParams {
-                mass: j.mass,
-                inertia_com: ic,
+                mass: m,
+                inertia_com,
                 moved,
             }
         })

@@ -34,7 +34,6 @@
 
 pub mod compiled;
 pub mod control;
-mod dh_generic;
 pub mod elastic;
 pub mod error;
 pub mod file;
