@@ -577,7 +577,7 @@ impl ElasticArm {
         let n = self.dof();
         let mut conditions = Vec::new();
         let bad = |v: &[f64]| -> Vec<(usize, f64)> {
-            v.iter().copied().enumerate().filter(|(_, x)| !(*x > 0.0)).collect()
+            v.iter().copied().enumerate().filter(|(_, x)| x.is_nan() || *x <= 0.0).collect()
         };
         let min_of = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
         for (name, v) in [("stiffness K > 0", &self.k), ("motor inertia B > 0", &self.b)] {
@@ -609,7 +609,7 @@ impl ElasticArm {
         let masses: Vec<(usize, f64)> = params
             .iter()
             .enumerate()
-            .filter(|(_, b)| !(b.mass >= 0.0))
+            .filter(|(_, b)| b.mass.is_nan() || b.mass < 0.0)
             .map(|(i, b)| (i, b.mass))
             .collect();
         conditions.push(Condition {
