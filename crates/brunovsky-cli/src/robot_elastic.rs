@@ -51,7 +51,11 @@ fn structure_text(s: &StructureReport) -> String {
             "  [{}] {}{}: {}\n",
             if c.holds { "ok" } else { "FAILS" },
             c.name,
-            if c.required { "" } else { " (reported, not required)" },
+            if c.required {
+                ""
+            } else {
+                " (reported, not required)"
+            },
             c.detail
         ));
     }
@@ -83,7 +87,10 @@ pub fn run(o: &RobotOpts<'_>, robot: &Robot, k_text: &str) -> Result<String> {
         if b.is_none() && text.contains("motor inertia") {
             CliError::arg(
                 "--motor-inertia",
-                format!("{text}; `{}` has no motor inertias: give --motor-inertia B1,..,Bn", robot.name),
+                format!(
+                    "{text}; `{}` has no motor inertias: give --motor-inertia B1,..,Bn",
+                    robot.name
+                ),
             )
         } else {
             robot_err(e)
@@ -145,7 +152,11 @@ pub fn run(o: &RobotOpts<'_>, robot: &Robot, k_text: &str) -> Result<String> {
             );
             out.push_str(&format!("T = (q, q', q'', q''') = {:?}\n", lin.t));
             text_matrix(&mut out, "A", &lin.a);
-            out.push_str(&format!("b = {:?}\nu = A^-1 (v - b) = {:?}\n", lin.b.as_slice(), u));
+            out.push_str(&format!(
+                "b = {:?}\nu = A^-1 (v - b) = {:?}\n",
+                lin.b.as_slice(),
+                u
+            ));
             out.push_str(&structure_text(&structure));
             Ok(out)
         }
@@ -156,7 +167,12 @@ pub fn run(o: &RobotOpts<'_>, robot: &Robot, k_text: &str) -> Result<String> {
     }
 }
 
-fn simulate(o: &RobotOpts<'_>, robot: &Robot, arm: &ElasticArm, structure: &StructureReport) -> Result<String> {
+fn simulate(
+    o: &RobotOpts<'_>,
+    robot: &Robot,
+    arm: &ElasticArm,
+    structure: &StructureReport,
+) -> Result<String> {
     if o.x.is_some() || o.v.is_some() {
         return Err(CliError::arg(
             "--simulate",
@@ -180,7 +196,10 @@ fn simulate(o: &RobotOpts<'_>, robot: &Robot, arm: &ElasticArm, structure: &Stru
     let x0_text = o.x0.ok_or_else(|| {
         CliError::arg(
             "--x0",
-            format!("required with --simulate: the initial state q,qd,theta,thetad ({} values)", 4 * n),
+            format!(
+                "required with --simulate: the initial state q,qd,theta,thetad ({} values)",
+                4 * n
+            ),
         )
     })?;
     let x0 = args::vector_n("--x0", x0_text, 4 * n)?;
@@ -194,7 +213,10 @@ fn simulate(o: &RobotOpts<'_>, robot: &Robot, arm: &ElasticArm, structure: &Stru
     if poles.len() != 4 {
         return Err(CliError::arg(
             "--poles",
-            format!("expected 4 poles (every joint's chain of 4 integrators), got {}", poles.len()),
+            format!(
+                "expected 4 poles (every joint's chain of 4 integrators), got {}",
+                poles.len()
+            ),
         ));
     }
     let gains = ChainGains::from_poles(&poles).map_err(|e| CliError::arg("--poles", e.to_string()))?;
@@ -202,7 +224,10 @@ fn simulate(o: &RobotOpts<'_>, robot: &Robot, arm: &ElasticArm, structure: &Stru
         .t_end
         .ok_or_else(|| CliError::arg("--t-end", "required with --simulate: the end time (s)"))?;
     if !(t_end.is_finite() && t_end > 0.0) {
-        return Err(CliError::arg("--t-end", format!("{t_end} is invalid: expected a finite time > 0")));
+        return Err(CliError::arg(
+            "--t-end",
+            format!("{t_end} is invalid: expected a finite time > 0"),
+        ));
     }
     let dt = o.dt_out.unwrap_or(t_end / 1000.0);
     if !(dt.is_finite() && dt > 0.0 && dt <= t_end) {
@@ -211,7 +236,8 @@ fn simulate(o: &RobotOpts<'_>, robot: &Robot, arm: &ElasticArm, structure: &Stru
             format!("{dt} is invalid: expected 0 < dt-out <= t-end"),
         ));
     }
-    let times = brunovsky_ode::decimal_colon(0.0, dt, t_end).map_err(|e| CliError::arg("--dt-out", e.to_string()))?;
+    let times =
+        brunovsky_ode::decimal_colon(0.0, dt, t_end).map_err(|e| CliError::arg("--dt-out", e.to_string()))?;
     let center = match o.setpoint {
         Some(t) => per_joint("--setpoint", t, robot)?,
         None => vec![0.0; n],
@@ -227,8 +253,15 @@ fn simulate(o: &RobotOpts<'_>, robot: &Robot, arm: &ElasticArm, structure: &Stru
             }
         }
     };
-    let run = simulate_closed_loop(arm, &gains, &reference, &x0, &times, &ClosedLoopOptions::default())
-        .map_err(robot_err)?;
+    let run = simulate_closed_loop(
+        arm,
+        &gains,
+        &reference,
+        &x0,
+        &times,
+        &ClosedLoopOptions::default(),
+    )
+    .map_err(robot_err)?;
     let names: Vec<String> = ["q", "qd", "th", "thd"]
         .iter()
         .flat_map(|p| (1..=n).map(move |i| format!("{p}{i}")))
@@ -320,7 +353,9 @@ fn simulate(o: &RobotOpts<'_>, robot: &Robot, arm: &ElasticArm, structure: &Stru
         )),
         other => Err(CliError::arg(
             "--format",
-            format!("`{other:?}` is not available for `robot --elastic --simulate`; expected csv, json or text"),
+            format!(
+                "`{other:?}` is not available for `robot --elastic --simulate`; expected csv, json or text"
+            ),
         )),
     }
 }

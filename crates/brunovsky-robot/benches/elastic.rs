@@ -13,12 +13,19 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::Complex;
 
 fn load(name: &str) -> Robot {
-    Robot::load(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots").join(name)).unwrap()
+    Robot::load(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../robots")
+            .join(name),
+    )
+    .unwrap()
 }
 
 /// A planar chain of `n` uniform rods (1 m, 1 kg) in a vertical plane, standard DH.
 fn planar(n: usize) -> Robot {
-    let mut src = String::from("name = \"planar\"\nsource = \"bench\"\nconvention = \"standard\"\ngravity = [0, -9.81, 0]\n");
+    let mut src = String::from(
+        "name = \"planar\"\nsource = \"bench\"\nconvention = \"standard\"\ngravity = [0, -9.81, 0]\n",
+    );
     for _ in 0..n {
         src.push_str("[[joint]]\ntype = \"revolute\"\na = 1\nalpha = 0\nd = 0\ntheta = 0\nmass = 1\ncom = [-0.5, 0, 0]\ninertia = { xx = 0.001, yy = \"1/12\", zz = \"1/12\" }\n");
     }
@@ -39,10 +46,21 @@ fn state(n: usize) -> (Vec<f64>, Vec<f64>) {
 fn law(c: &mut Criterion) {
     let mut g = c.benchmark_group("elastic_law");
     let mut arms: Vec<(String, ElasticArm)> = (1..=7)
-        .map(|n| (format!("planar/{n}"), ElasticArm::new(&planar(n), &vec![300.0; n], Some(&vec![0.05; n])).unwrap()))
+        .map(|n| {
+            (
+                format!("planar/{n}"),
+                ElasticArm::new(&planar(n), &vec![300.0; n], Some(&vec![0.05; n])).unwrap(),
+            )
+        })
         .collect();
-    arms.push(("puma560/6".into(), ElasticArm::new(&load("puma560.toml"), &[400.0; 6], None).unwrap()));
-    arms.push(("panda/7".into(), ElasticArm::new(&load("panda.toml"), &[500.0; 7], Some(&[0.1; 7])).unwrap()));
+    arms.push((
+        "puma560/6".into(),
+        ElasticArm::new(&load("puma560.toml"), &[400.0; 6], None).unwrap(),
+    ));
+    arms.push((
+        "panda/7".into(),
+        ElasticArm::new(&load("panda.toml"), &[500.0; 7], Some(&[0.1; 7])).unwrap(),
+    ));
     for (name, arm) in &arms {
         let n = arm.dof();
         let (x, v) = state(n);
@@ -50,7 +68,8 @@ fn law(c: &mut Criterion) {
         let mut u = vec![0.0; n];
         g.bench_function(format!("u/{name}"), |b| {
             b.iter(|| {
-                arm.control(black_box(&x), black_box(&v), &mut ws, &mut u).unwrap();
+                arm.control(black_box(&x), black_box(&v), &mut ws, &mut u)
+                    .unwrap();
                 black_box(&u);
             })
         });
@@ -78,7 +97,17 @@ fn closed_loop(c: &mut Criterion) {
     let times: Vec<f64> = (0..=100).map(|k| k as f64 * 0.1).collect();
     g.bench_function("panda_tracking_10s", |b| {
         b.iter(|| {
-            black_box(simulate_closed_loop(&arm, &gains, &reference, black_box(&x0), &times, &ClosedLoopOptions::default()).unwrap())
+            black_box(
+                simulate_closed_loop(
+                    &arm,
+                    &gains,
+                    &reference,
+                    black_box(&x0),
+                    &times,
+                    &ClosedLoopOptions::default(),
+                )
+                .unwrap(),
+            )
         })
     });
     g.finish();

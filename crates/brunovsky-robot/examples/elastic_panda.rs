@@ -18,9 +18,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // The file models direct drives (no motor inertia): give B, and K = 500 N m/rad per joint.
     let arm = ElasticArm::new(&robot, &[500.0; 7], Some(&[0.1; 7]))?;
     let s = arm.structure();
-    println!("{} with elastic joints: {} ({})", robot.name, s.statement, s.method);
+    println!(
+        "{} with elastic joints: {} ({})",
+        robot.name, s.statement, s.method
+    );
     for c in &s.conditions {
-        println!("  [{}] {}: {}", if c.holds { "ok" } else { "FAILS" }, c.name, c.detail);
+        println!(
+            "  [{}] {}: {}",
+            if c.holds { "ok" } else { "FAILS" },
+            c.name,
+            c.detail
+        );
     }
 
     let q_d = [0.0, 0.3, 0.0, -1.5, 0.0, 1.8, 0.7];
@@ -57,7 +65,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let times: Vec<f64> = (0..=100).map(|k| k as f64 * 0.1).collect();
     let t0 = Instant::now();
-    let run = simulate_closed_loop(&arm, &gains, &reference, &x0, &times, &ClosedLoopOptions::default())?;
+    let run = simulate_closed_loop(
+        &arm,
+        &gains,
+        &reference,
+        &x0,
+        &times,
+        &ClosedLoopOptions::default(),
+    )?;
     let wall = t0.elapsed().as_secs_f64();
     println!(
         "\ntracking q_d + 0.2 sin(1.5 t), 10 s, DP45 rtol 1e-8: {wall:.3} s wall, {} steps, {} right-hand sides",

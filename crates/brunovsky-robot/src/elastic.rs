@@ -57,9 +57,9 @@ use brunovsky_ode::{DormandPrince45, Integrator, Stats};
 use brunovsky_sym::Taylor;
 use nalgebra::{Complex, DMatrix, DVector, Matrix3, Matrix4, Vector3, Vector4};
 
+use crate::RobotError;
 use crate::robot::{JointType, Robot};
 use crate::spatial::{self, Chain};
-use crate::RobotError;
 
 /// The label of every value computed by the Taylor-mode RNEA.
 pub const METHOD_NUMERIC: &str = "numeric (Taylor-mode RNEA)";
@@ -214,7 +214,11 @@ impl ElasticArm {
     ///
     /// # Errors
     /// As [`ElasticArm::new`].
-    pub fn from_chain(mut chain: Chain, stiffness: &[f64], motor_inertia: &[f64]) -> Result<Self, RobotError> {
+    pub fn from_chain(
+        mut chain: Chain,
+        stiffness: &[f64],
+        motor_inertia: &[f64],
+    ) -> Result<Self, RobotError> {
         let n = chain.dof();
         check_positive("stiffness K", stiffness, n)?;
         check_positive("motor inertia B", motor_inertia, n)?;
@@ -349,7 +353,13 @@ impl ElasticArm {
     ///
     /// # Panics
     /// If `ws` belongs to an arm with another number of joints.
-    pub fn control(&self, x: &[f64], v: &[f64], ws: &mut ElasticWorkspace, u: &mut [f64]) -> Result<(), RobotError> {
+    pub fn control(
+        &self,
+        x: &[f64],
+        v: &[f64],
+        ws: &mut ElasticWorkspace,
+        u: &mut [f64],
+    ) -> Result<(), RobotError> {
         let n = self.dof();
         self.check_len("v", v, n)?;
         if u.len() != n {
@@ -366,7 +376,8 @@ impl ElasticArm {
             for j in 0..n {
                 mv += ws.m[(i, j)] * v[j];
             }
-            u[i] = self.b[i] / self.k[i] * (mv + ws.r2[i] + self.k[i] * ws.qdd[i]) + self.k[i] * (th[i] - q[i]);
+            u[i] =
+                self.b[i] / self.k[i] * (mv + ws.r2[i] + self.k[i] * ws.qdd[i]) + self.k[i] * (th[i] - q[i]);
         }
         Ok(())
     }
@@ -402,7 +413,8 @@ impl ElasticArm {
         self.normal_form(x, &mut ws, &mut t)?;
         let (q, th) = (&x[..n], &x[2 * n..3 * n]);
         for i in 0..n {
-            ws.tmp[i] = -(self.k[i] * self.k[i] / self.b[i] * (th[i] - q[i]) + self.k[i] * ws.qdd[i] + ws.r2[i]);
+            ws.tmp[i] =
+                -(self.k[i] * self.k[i] / self.b[i] * (th[i] - q[i]) + self.k[i] * ws.qdd[i] + ws.r2[i]);
         }
         chol_solve(&ws.l, n, &mut ws.tmp);
         let b = DVector::from_column_slice(&ws.tmp);
@@ -426,7 +438,13 @@ impl ElasticArm {
     ///
     /// # Errors
     /// As [`ElasticArm::control`].
-    pub fn state_derivative(&self, x: &[f64], u: &[f64], ws: &mut ElasticWorkspace, dx: &mut [f64]) -> Result<(), RobotError> {
+    pub fn state_derivative(
+        &self,
+        x: &[f64],
+        u: &[f64],
+        ws: &mut ElasticWorkspace,
+        dx: &mut [f64],
+    ) -> Result<(), RobotError> {
         let n = self.dof();
         self.check_len("u", u, n)?;
         if dx.len() != 4 * n {
@@ -577,7 +595,11 @@ impl ElasticArm {
         let n = self.dof();
         let mut conditions = Vec::new();
         let bad = |v: &[f64]| -> Vec<(usize, f64)> {
-            v.iter().copied().enumerate().filter(|(_, x)| x.is_nan() || *x <= 0.0).collect()
+            v.iter()
+                .copied()
+                .enumerate()
+                .filter(|(_, x)| x.is_nan() || *x <= 0.0)
+                .collect()
         };
         let min_of = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
         for (name, v) in [("stiffness K > 0", &self.k), ("motor inertia B > 0", &self.b)] {
@@ -671,7 +693,8 @@ impl ElasticArm {
                     4 * n
                 )
             } else {
-                "a required condition fails: the structural theorem does not apply (this decides nothing)".into()
+                "a required condition fails: the structural theorem does not apply (this decides nothing)"
+                    .into()
             },
             conditions,
         }
@@ -809,7 +832,10 @@ pub struct ClosedLoopOptions {
 
 impl Default for ClosedLoopOptions {
     fn default() -> Self {
-        ClosedLoopOptions { rtol: 1e-8, atol: 1e-10 }
+        ClosedLoopOptions {
+            rtol: 1e-8,
+            atol: 1e-10,
+        }
     }
 }
 
@@ -870,7 +896,13 @@ pub fn simulate_closed_loop(
     // v from z = T(x): T needs the law's evaluation, so the law is evaluated with v = y_d^(4)
     // - K_c (z - z_d); z's last two blocks (qdd, q3) come from the same evaluation, and u is
     // affine in v: u = u(v = 0) + B K^-1 M v.
-    let law = |arm: &ElasticArm, t: f64, x: &[f64], ws: &mut ElasticWorkspace, v: &mut [f64], u: &mut [f64]| -> Result<(), RobotError> {
+    let law = |arm: &ElasticArm,
+               t: f64,
+               x: &[f64],
+               ws: &mut ElasticWorkspace,
+               v: &mut [f64],
+               u: &mut [f64]|
+     -> Result<(), RobotError> {
         arm.control(x, &vec_zero(v), ws, u)?;
         for i in 0..n {
             let d = reference.derivatives(t, i);
@@ -899,7 +931,11 @@ pub fn simulate_closed_loop(
             }
         }
     };
-    let sol = DormandPrince45::new(opts.rtol, opts.atol).solve_at_dyn(&mut rhs, times, &DVector::from_column_slice(x0));
+    let sol = DormandPrince45::new(opts.rtol, opts.atol).solve_at_dyn(
+        &mut rhs,
+        times,
+        &DVector::from_column_slice(x0),
+    );
     if let Some(e) = failure {
         return Err(e);
     }
@@ -950,8 +986,16 @@ pub fn simulate_closed_loop(
         out.error.push(e);
         out.linear_error.push(lin);
     }
-    let scale = out.linear_error.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
-    out.relative_deviation = if scale > 0.0 { out.deviation / scale } else { out.deviation };
+    let scale = out
+        .linear_error
+        .iter()
+        .flatten()
+        .fold(0.0f64, |m, x| m.max(x.abs()));
+    out.relative_deviation = if scale > 0.0 {
+        out.deviation / scale
+    } else {
+        out.deviation
+    };
     Ok(out)
 }
 

@@ -37,7 +37,12 @@ impl Rng {
 }
 
 fn shipped(name: &str) -> Robot {
-    Robot::load(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots").join(name)).unwrap()
+    Robot::load(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../robots")
+            .join(name),
+    )
+    .unwrap()
 }
 
 const ONE_LINK: &str = r#"
@@ -192,14 +197,20 @@ fn max_abs(v: impl IntoIterator<Item = f64>) -> f64 {
 
 /// `L_f h = sum_j dh/dx_j f_j`, as built.
 fn lie(h: &Expr, f: &[Expr], x: &[Symbol]) -> Expr {
-    Expr::sum(x.iter().zip(f).map(|(xj, fj)| Expr::product([h.diff(xj), fj.clone()])))
+    Expr::sum(
+        x.iter()
+            .zip(f)
+            .map(|(xj, fj)| Expr::product([h.diff(xj), fj.clone()])),
+    )
 }
 
 /// The closed form: from the generated system file, `T = (h, L_f h, L_f^2 h, L_f^3 h)`,
 /// `A_ij = L_{g_j} L_f^3 h_i` and `b_i = L_f^4 h_i` at `x`, evaluated from the expressions.
 fn closed_form(robot: &Robot, k: &[f64], x: &[f64]) -> (Vec<f64>, Vec<Vec<f64>>, Vec<f64>) {
     let text = flexible_system_toml(robot, k, None).unwrap();
-    let sys = brunovsky_plants::parse_system(&text, "generated").unwrap().bind_params();
+    let sys = brunovsky_plants::parse_system(&text, "generated")
+        .unwrap()
+        .bind_params();
     let n = robot.dof();
     let states = sys.states().to_vec();
     let bind: HashMap<Symbol, f64> = states.iter().cloned().zip(x.iter().copied()).collect();
@@ -229,7 +240,11 @@ fn closed_form(robot: &Robot, k: &[f64], x: &[f64]) -> (Vec<f64>, Vec<Vec<f64>>,
 /// (to the largest entry of each block, so a near-zero entry is not divided by itself).
 #[test]
 fn law_matches_the_closed_form_for_one_and_two_joints() {
-    let cases: [(&str, &[f64]); 3] = [(ONE_LINK, &[80.0]), (TWO_LINK, &[100.0, 250.0]), (TWO_LINK_MDH, &[300.0, 150.0])];
+    let cases: [(&str, &[f64]); 3] = [
+        (ONE_LINK, &[80.0]),
+        (TWO_LINK, &[100.0, 250.0]),
+        (TWO_LINK_MDH, &[300.0, 150.0]),
+    ];
     let mut rng = Rng(11);
     for (src, k) in cases {
         let robot = Robot::parse(src, "test.toml").unwrap();
@@ -248,15 +263,29 @@ fn law_matches_the_closed_form_for_one_and_two_joints() {
                 let scale = max_abs(block.iter().copied()).max(1e-300);
                 for i in 0..n {
                     let (got, want) = (lin.t[r * n + i], block[i]);
-                    assert!((got - want).abs() <= 1e-10 * scale, "{}: T[{r}][{i}] {got:e} vs {want:e}", robot.name);
+                    assert!(
+                        (got - want).abs() <= 1e-10 * scale,
+                        "{}: T[{r}][{i}] {got:e} vs {want:e}",
+                        robot.name
+                    );
                 }
             }
             let sa = max_abs(a.iter().flatten().copied());
             let sb = max_abs(b.iter().copied());
             for i in 0..n {
-                assert!((lin.b[i] - b[i]).abs() <= 1e-10 * sb, "{}: b[{i}] {:e} vs {:e}", robot.name, lin.b[i], b[i]);
+                assert!(
+                    (lin.b[i] - b[i]).abs() <= 1e-10 * sb,
+                    "{}: b[{i}] {:e} vs {:e}",
+                    robot.name,
+                    lin.b[i],
+                    b[i]
+                );
                 for j in 0..n {
-                    assert!((lin.a[(i, j)] - a[i][j]).abs() <= 1e-10 * sa, "{}: A[{i}][{j}]", robot.name);
+                    assert!(
+                        (lin.a[(i, j)] - a[i][j]).abs() <= 1e-10 * sa,
+                        "{}: A[{i}][{j}]",
+                        robot.name
+                    );
                 }
             }
             // and the law itself: u = A^-1 (v - b) from the closed form's A, b
@@ -269,7 +298,13 @@ fn law_matches_the_closed_form_for_one_and_two_joints() {
             let u_cf = am.lu().solve(&rhs).unwrap();
             let su = max_abs(u_cf.iter().copied());
             for i in 0..n {
-                assert!((u[i] - u_cf[i]).abs() <= 1e-10 * su, "{}: u[{i}] {} vs {}", robot.name, u[i], u_cf[i]);
+                assert!(
+                    (u[i] - u_cf[i]).abs() <= 1e-10 * su,
+                    "{}: u[{i}] {} vs {}",
+                    robot.name,
+                    u[i],
+                    u_cf[i]
+                );
             }
         }
     }
@@ -282,7 +317,13 @@ fn law_matches_the_closed_form_for_one_and_two_joints() {
 /// `h^2`-part, plus the rounding the two share).
 fn fd(g: &dyn Fn(&[f64]) -> Vec<f64>, x: &[f64], d: &[f64], h: f64) -> (Vec<f64>, Vec<f64>) {
     let at = |s: f64| -> Vec<f64> { g(&x.iter().zip(d).map(|(a, b)| a + s * b).collect::<Vec<_>>()) };
-    let central = |h: f64| -> Vec<f64> { at(h).iter().zip(at(-h)).map(|(p, m)| (p - m) / (2.0 * h)).collect() };
+    let central = |h: f64| -> Vec<f64> {
+        at(h)
+            .iter()
+            .zip(at(-h))
+            .map(|(p, m)| (p - m) / (2.0 * h))
+            .collect()
+    };
     let (d1, d2) = (central(h), central(h / 2.0));
     let rich: Vec<f64> = d1.iter().zip(&d2).map(|(a, b)| (4.0 * b - a) / 3.0).collect();
     let scale = max_abs(g(x));
@@ -300,11 +341,36 @@ fn fd(g: &dyn Fn(&[f64]) -> Vec<f64>, x: &[f64], d: &[f64], h: f64) -> (Vec<f64>
 fn third_and_fourth_derivatives_match_finite_differences_along_the_flow() {
     let mut rng = Rng(5);
     let arms: Vec<(String, ElasticArm)> = vec![
-        ("planar3r".into(), ElasticArm::new(&shipped("planar3r.toml"), &[200.0; 3], Some(&[0.05; 3])).unwrap()),
-        ("puma560".into(), ElasticArm::new(&shipped("puma560.toml"), &[400.0; 6], None).unwrap()),
-        ("panda".into(), ElasticArm::new(&shipped("panda.toml"), &[500.0; 7], Some(&[0.1; 7])).unwrap()),
-        ("RPR".into(), ElasticArm::new(&Robot::parse(RPR, "rpr.toml").unwrap(), &[300.0, 2000.0, 150.0], Some(&[0.02, 0.5, 0.01])).unwrap()),
-        ("RRP MDH".into(), ElasticArm::new(&Robot::parse(MDH_RRP, "rrp.toml").unwrap(), &[500.0, 400.0, 3000.0], Some(&[0.05, 0.03, 0.4])).unwrap()),
+        (
+            "planar3r".into(),
+            ElasticArm::new(&shipped("planar3r.toml"), &[200.0; 3], Some(&[0.05; 3])).unwrap(),
+        ),
+        (
+            "puma560".into(),
+            ElasticArm::new(&shipped("puma560.toml"), &[400.0; 6], None).unwrap(),
+        ),
+        (
+            "panda".into(),
+            ElasticArm::new(&shipped("panda.toml"), &[500.0; 7], Some(&[0.1; 7])).unwrap(),
+        ),
+        (
+            "RPR".into(),
+            ElasticArm::new(
+                &Robot::parse(RPR, "rpr.toml").unwrap(),
+                &[300.0, 2000.0, 150.0],
+                Some(&[0.02, 0.5, 0.01]),
+            )
+            .unwrap(),
+        ),
+        (
+            "RRP MDH".into(),
+            ElasticArm::new(
+                &Robot::parse(MDH_RRP, "rrp.toml").unwrap(),
+                &[500.0, 400.0, 3000.0],
+                Some(&[0.05, 0.03, 0.4]),
+            )
+            .unwrap(),
+        ),
     ];
     for (name, arm) in &arms {
         let n = arm.dof();
@@ -322,12 +388,25 @@ fn third_and_fourth_derivatives_match_finite_differences_along_the_flow() {
                 Box::new(move |y: &[f64]| arm.linearization(y).unwrap().t[r * n..(r + 1) * n].to_vec())
             };
             let (d3, e3) = fd(&*block(2), &x, &f, 1e-3);
-            let q4: Vec<f64> = (0..n).map(|i| (0..n).map(|j| lin.a[(i, j)] * u[j]).sum::<f64>() + lin.b[i]).collect();
+            let q4: Vec<f64> = (0..n)
+                .map(|i| (0..n).map(|j| lin.a[(i, j)] * u[j]).sum::<f64>() + lin.b[i])
+                .collect();
             let (d4, e4) = fd(&*block(3), &x, &f, 1e-3);
             for i in 0..n {
                 let got3 = lin.t[3 * n + i];
-                assert!((got3 - d3[i]).abs() <= 10.0 * e3[i], "{name}: q'''[{i}] {got3:e} vs FD {:e} (err {:e})", d3[i], e3[i]);
-                assert!((q4[i] - d4[i]).abs() <= 10.0 * e4[i], "{name}: q''''[{i}] {:e} vs FD {:e} (err {:e})", q4[i], d4[i], e4[i]);
+                assert!(
+                    (got3 - d3[i]).abs() <= 10.0 * e3[i],
+                    "{name}: q'''[{i}] {got3:e} vs FD {:e} (err {:e})",
+                    d3[i],
+                    e3[i]
+                );
+                assert!(
+                    (q4[i] - d4[i]).abs() <= 10.0 * e4[i],
+                    "{name}: q''''[{i}] {:e} vs FD {:e} (err {:e})",
+                    q4[i],
+                    d4[i],
+                    e4[i]
+                );
             }
         }
     }
@@ -359,13 +438,23 @@ fn law_gives_v_on_prismatic_and_modified_dh_arms() {
         let q3 = |y: &[f64]| arm.linearization(y).unwrap().t[3 * n..].to_vec();
         let (d4, e4) = fd(&q3, &x, &f, 1e-3);
         for i in 0..n {
-            assert!((d4[i] - v[i]).abs() <= 10.0 * e4[i], "{}: q''''[{i}] {} vs v {}", robot.name, d4[i], v[i]);
+            assert!(
+                (d4[i] - v[i]).abs() <= 10.0 * e4[i],
+                "{}: q''''[{i}] {} vs v {}",
+                robot.name,
+                d4[i],
+                v[i]
+            );
         }
         // and T's inverse: the state back from T(x)
         let lin = arm.linearization(&x).unwrap();
         let back = arm.state_of(&lin.t).unwrap();
         for i in 0..4 * n {
-            assert!((back[i] - x[i]).abs() <= 1e-12 * (1.0 + x[i].abs()), "{}: T^-1 entry {i}", robot.name);
+            assert!(
+                (back[i] - x[i]).abs() <= 1e-12 * (1.0 + x[i].abs()),
+                "{}: T^-1 entry {i}",
+                robot.name
+            );
         }
     }
 }
@@ -402,8 +491,24 @@ fn panda_closed_loop_is_seven_chains_of_four_integrators() {
             omega: vec![1.5; 7],
         },
     ] {
-        let run = simulate_closed_loop(&arm, &gains, &reference, &x0, &times, &ClosedLoopOptions { rtol: 1e-10, atol: 1e-12 }).unwrap();
-        assert!(run.relative_deviation <= 1e-8, "{reference:?}: deviation {:e} (relative {:e})", run.deviation, run.relative_deviation);
+        let run = simulate_closed_loop(
+            &arm,
+            &gains,
+            &reference,
+            &x0,
+            &times,
+            &ClosedLoopOptions {
+                rtol: 1e-10,
+                atol: 1e-12,
+            },
+        )
+        .unwrap();
+        assert!(
+            run.relative_deviation <= 1e-8,
+            "{reference:?}: deviation {:e} (relative {:e})",
+            run.deviation,
+            run.relative_deviation
+        );
         // the error decays: the last position errors are far below the first
         let last = run.error.last().unwrap();
         assert!(max_abs(last[..7].iter().copied()) < 0.05 * max_abs(run.error[0][..7].iter().copied()));
@@ -413,36 +518,75 @@ fn panda_closed_loop_is_seven_chains_of_four_integrators() {
 #[test]
 fn chain_gains_follow_the_project_convention() {
     // poles -1, -2, -3, -4: s^4 + 10 s^3 + 35 s^2 + 50 s + 24, k = (-24, -50, -35, -10)
-    let p: Vec<Complex<f64>> = [-1.0, -2.0, -3.0, -4.0].iter().map(|&r| Complex::new(r, 0.0)).collect();
+    let p: Vec<Complex<f64>> = [-1.0, -2.0, -3.0, -4.0]
+        .iter()
+        .map(|&r| Complex::new(r, 0.0))
+        .collect();
     assert_eq!(ChainGains::from_poles(&p).unwrap().a, [24.0, 50.0, 35.0, 10.0]);
-    let bad = [Complex::new(-1.0, 1.0), Complex::new(-1.0, 2.0), Complex::new(-2.0, 0.0), Complex::new(-3.0, 0.0)];
-    assert!(matches!(ChainGains::from_poles(&bad), Err(RobotError::Value { .. })));
-    assert!(matches!(ChainGains::from_poles(&p[..3]), Err(RobotError::Dimension { .. })));
+    let bad = [
+        Complex::new(-1.0, 1.0),
+        Complex::new(-1.0, 2.0),
+        Complex::new(-2.0, 0.0),
+        Complex::new(-3.0, 0.0),
+    ];
+    assert!(matches!(
+        ChainGains::from_poles(&bad),
+        Err(RobotError::Value { .. })
+    ));
+    assert!(matches!(
+        ChainGains::from_poles(&p[..3]),
+        Err(RobotError::Dimension { .. })
+    ));
 }
 
 #[test]
 fn bad_parameters_are_typed_errors() {
     let robot = shipped("planar3r.toml");
     let err = |r: Result<ElasticArm, RobotError>| r.unwrap_err();
-    assert!(matches!(err(ElasticArm::new(&robot, &[100.0, 0.0, 100.0], Some(&[0.1; 3]))), RobotError::Value { value, .. } if value == 0.0));
-    assert!(matches!(err(ElasticArm::new(&robot, &[100.0; 3], Some(&[0.1, -1.0, 0.1]))), RobotError::Value { value, .. } if value == -1.0));
-    assert!(matches!(err(ElasticArm::new(&robot, &[100.0; 2], Some(&[0.1; 3]))), RobotError::Dimension { expected: 3, got: 2, .. }));
+    assert!(
+        matches!(err(ElasticArm::new(&robot, &[100.0, 0.0, 100.0], Some(&[0.1; 3]))), RobotError::Value { value, .. } if value == 0.0)
+    );
+    assert!(
+        matches!(err(ElasticArm::new(&robot, &[100.0; 3], Some(&[0.1, -1.0, 0.1]))), RobotError::Value { value, .. } if value == -1.0)
+    );
+    assert!(matches!(
+        err(ElasticArm::new(&robot, &[100.0; 2], Some(&[0.1; 3]))),
+        RobotError::Dimension {
+            expected: 3,
+            got: 2,
+            ..
+        }
+    ));
     // planar3r has no motor inertias: B must be given
     let e = err(ElasticArm::new(&robot, &[100.0; 3], None)).to_string();
     assert!(e.contains("motor inertia"), "{e}");
     let arm = ElasticArm::new(&robot, &[100.0; 3], Some(&[0.1; 3])).unwrap();
-    assert!(matches!(arm.linearization(&[0.0; 11]), Err(RobotError::Dimension { expected: 12, got: 11, .. })));
+    assert!(matches!(
+        arm.linearization(&[0.0; 11]),
+        Err(RobotError::Dimension {
+            expected: 12,
+            got: 11,
+            ..
+        })
+    ));
     let mut x = vec![0.0; 12];
     x[4] = f64::NAN;
     assert!(matches!(arm.linearization(&x), Err(RobotError::Value { .. })));
     let mut ws = arm.workspace();
     let mut u = vec![0.0; 3];
-    assert!(matches!(arm.control(&[0.0; 12], &[0.0; 2], &mut ws, &mut u), Err(RobotError::Dimension { .. })));
+    assert!(matches!(
+        arm.control(&[0.0; 12], &[0.0; 2], &mut ws, &mut u),
+        Err(RobotError::Dimension { .. })
+    ));
 }
 
 #[test]
 fn structure_verdict_names_its_method_and_conditions() {
-    for (name, b) in [("planar3r.toml", Some(vec![0.05; 3])), ("puma560.toml", None), ("panda.toml", Some(vec![0.1; 7]))] {
+    for (name, b) in [
+        ("planar3r.toml", Some(vec![0.05; 3])),
+        ("puma560.toml", None),
+        ("panda.toml", Some(vec![0.1; 7])),
+    ] {
         let robot = shipped(name);
         let n = robot.dof();
         let arm = ElasticArm::new(&robot, &vec![300.0; n], b.as_deref()).unwrap();
@@ -455,11 +599,19 @@ fn structure_verdict_names_its_method_and_conditions() {
     }
     // a joint that moves nothing (a massless link with no inertia about its axis): the theorem
     // does not apply, and the verdict says which condition fails
-    let src = ONE_LINK.replace("mass = 1.3", "mass = 0").replace("{ xx = 0.01, yy = 0.05, zz = 0.06 }", "{ xx = 0.01, yy = 0.05, zz = 0 }");
+    let src = ONE_LINK.replace("mass = 1.3", "mass = 0").replace(
+        "{ xx = 0.01, yy = 0.05, zz = 0.06 }",
+        "{ xx = 0.01, yy = 0.05, zz = 0 }",
+    );
     let robot = Robot::parse(&src, "massless.toml").unwrap();
     let s = ElasticArm::new(&robot, &[100.0], None).unwrap().structure();
     assert!(!s.linearizable);
-    let failing: Vec<&str> = s.conditions.iter().filter(|c| c.required && !c.holds).map(|c| c.name.as_str()).collect();
+    let failing: Vec<&str> = s
+        .conditions
+        .iter()
+        .filter(|c| c.required && !c.holds)
+        .map(|c| c.name.as_str())
+        .collect();
     assert_eq!(failing.len(), 1, "{failing:?}");
     assert!(failing[0].contains("moves inertia"));
 }

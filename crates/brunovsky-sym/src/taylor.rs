@@ -432,7 +432,11 @@ impl<const N: usize> Scalar for Taylor<N> {
                 base = base.mul_ref(&base);
             }
         }
-        if n < 0 { Taylor::constant(1.0).div_ref(&acc) } else { acc }
+        if n < 0 {
+            Taylor::constant(1.0).div_ref(&acc)
+        } else {
+            acc
+        }
     }
 }
 

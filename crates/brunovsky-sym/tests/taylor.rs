@@ -27,7 +27,9 @@ fn points() -> Vec<f64> {
     let mut s = 0x9e37_79b9_7f4a_7c15u64;
     (0..8)
         .map(|_| {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             ((s >> 11) as f64 / (1u64 << 53) as f64) * 1.6 - 0.8
         })
         .collect()
@@ -146,7 +148,10 @@ fn powf_matches_symbolic_power() {
         let b: HashMap<Symbol, f64> = [(ts.clone(), t0)].into_iter().collect();
         for (k, dk) in d.iter().enumerate() {
             let want = dk.eval(&b).unwrap();
-            assert!((s.derivative(k) - want).abs() <= 1e-13 * want.abs().max(1.0), "k = {k}");
+            assert!(
+                (s.derivative(k) - want).abs() <= 1e-13 * want.abs().max(1.0),
+                "k = {k}"
+            );
         }
     }
 }
