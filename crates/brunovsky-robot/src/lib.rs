@@ -37,6 +37,7 @@
 
 pub mod compiled;
 pub mod control;
+pub mod elastic;
 pub mod error;
 pub mod file;
 pub mod flexible;
