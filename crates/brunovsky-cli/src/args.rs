@@ -10,6 +10,12 @@ use crate::error::{CliError, Result};
 
 /// A number written as an expression of constants: `0.5`, `-pi/8`, `2*pi/3`, `1e-3`.
 pub fn number(arg: &str, text: &str) -> Result<f64> {
+    if text.trim().is_empty() {
+        return Err(CliError::arg(
+            arg,
+            "a number is empty; expected a number or pi expression such as `0.5` or `-pi/8`",
+        ));
+    }
     let e = brunovsky_sym::parse(text.trim())
         .map_err(|err| CliError::arg(arg, format!("`{text}` is not a number or pi expression ({err})")))?;
     if let Some(s) = e.free_symbols().into_iter().next() {
@@ -84,6 +90,14 @@ pub fn state_box_over(
         let (lo, hi) = range
             .split_once("..")
             .ok_or_else(|| CliError::arg(arg, format!("`{entry}`: expected `lo..hi`, e.g. `-pi..pi`")))?;
+        for (which, bound) in [("lower", lo), ("upper", hi)] {
+            if bound.trim().is_empty() {
+                return Err(CliError::arg(
+                    arg,
+                    format!("`{entry}`: the {which} bound of `{name}` is empty; expected `lo..hi`, e.g. `{name}=-pi..pi`"),
+                ));
+            }
+        }
         let (lo, hi) = (number(arg, lo)?, number(arg, hi)?);
         if lo > hi {
             return Err(CliError::arg(
@@ -158,6 +172,17 @@ mod tests {
             .to_string();
         assert!(e.contains("w9") && e.contains("q1, q2"), "{e}");
         assert!(state_box_over("--box", Some("q1=1..0"), &s, &[]).is_err());
+        // an empty bound is named, not quoted as the empty string
+        let e = state_box_over("--box", Some("q1=0.5.."), &s, &[])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("upper bound of `q1` is empty") && !e.contains("``"), "{e}");
+        let e = state_box_over("--box", Some("q2=..1"), &s, &[])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("lower bound of `q2` is empty"), "{e}");
+        let e = vector("--x0", "0,,1").unwrap_err().to_string();
+        assert!(e.contains("empty") && !e.contains("``"), "{e}");
         // a file's region is the base; --box entries replace it state by state
         let b = state_box_over(
             "--box",

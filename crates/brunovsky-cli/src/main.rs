@@ -25,7 +25,10 @@ use clap::{Parser, Subcommand};
 
 use crate::error::Result;
 use crate::rmrc::{MethodArg, Solver, SolverOpts};
-use crate::util::Format;
+use crate::util::{
+    ANALYZE_FORMATS, CHECK_FORMATS, Format, LINEARIZE_FORMATS, RMRC_FORMATS, ROBOT_FORMATS,
+    SIMULATE_FORMATS, SWEEP_FORMATS, formats,
+};
 
 /// The derivation allocates millions of small DAG nodes and vectors; mimalloc serves them
 /// faster than the system allocator (measured on `analyze`: see the workspace Cargo.toml).
@@ -90,8 +93,8 @@ enum Command {
         /// Also evaluate M, its rank, T, alpha, beta at this state (comma-separated; pi expressions allowed; on the singular set the undefined ones are null with the reason). Multi-input: M, the decoupling matrix and the ranks.
         #[arg(long, allow_hyphen_values = true)]
         at: Option<String>,
-        /// Output format: text, json, latex or markdown (several inputs: text, json or markdown).
-        #[arg(long, value_enum, default_value_t = Format::Text)]
+        /// Output format (several inputs: text, json or markdown).
+        #[arg(long, value_parser = formats(ANALYZE_FORMATS), default_value = "text")]
         format: Format,
     },
     /// Check hand-derived results (a claims file) against the derivation.
@@ -106,8 +109,8 @@ enum Command {
         /// Keep the system file's parameter values (default: parameters symbolic).
         #[arg(long)]
         numeric: bool,
-        /// Output format (text or json).
-        #[arg(long, value_enum, default_value_t = Format::Text)]
+        /// Output format.
+        #[arg(long, value_parser = formats(CHECK_FORMATS), default_value = "text")]
         format: Format,
     },
     /// Equilibria in a box, Jacobians, eigenvalues and Lyapunov verdicts.
@@ -123,8 +126,8 @@ enum Command {
         /// A constant input (one value per input; default 0).
         #[arg(long, allow_hyphen_values = true)]
         input: Option<String>,
-        /// Output format (text or json).
-        #[arg(long, value_enum, default_value_t = Format::Text)]
+        /// Output format.
+        #[arg(long, value_parser = formats(LINEARIZE_FORMATS), default_value = "text")]
         format: Format,
     },
     /// Simulate the feedback-linearized closed loop beside its linear model.
@@ -151,8 +154,8 @@ enum Command {
         output: Option<String>,
         #[command(flatten)]
         solver: SolverArgs,
-        /// Output format (csv trajectory, json summary, or text).
-        #[arg(long, value_enum, default_value_t = Format::Json)]
+        /// Output format: the summary (json, text) or the trajectory (csv).
+        #[arg(long, value_parser = formats(SIMULATE_FORMATS), default_value = "json")]
         format: Format,
     },
     /// One RMRC run on the kinematic two-link arm q' = u.
@@ -187,8 +190,8 @@ enum Command {
         l2: f64,
         #[command(flatten)]
         solver: SolverArgs,
-        /// Output format.
-        #[arg(long, value_enum, default_value_t = Format::Text)]
+        /// Output format: a summary (text, json) or the trajectory (csv).
+        #[arg(long, value_parser = formats(RMRC_FORMATS), default_value = "text")]
         format: Format,
     },
     /// The derived controller u(x), T(x) and the plant's f, g as C99 or no_std Rust source for deployment.
@@ -218,8 +221,8 @@ enum Command {
         /// Motor inertias at the link side for --flexible-system (default: G^2 Jm of the file).
         #[arg(long = "motor-inertia", allow_hyphen_values = true)]
         motor_inertia: Option<String>,
-        /// Output format: text or json.
-        #[arg(long, value_enum, default_value_t = Format::Text)]
+        /// Output format.
+        #[arg(long, value_parser = formats(ROBOT_FORMATS), default_value = "text")]
         format: Format,
     },
     /// Sweeps: RMRC convergence over a grid, or pole scales of the feedback-linearized loop; merge of shards.
@@ -336,7 +339,7 @@ struct SweepArgs {
     #[arg(long)]
     quiet: bool,
     /// Output format: csv, or json (one object per line).
-    #[arg(long, value_enum, default_value_t = Format::Csv)]
+    #[arg(long, value_parser = formats(SWEEP_FORMATS), default_value = "csv")]
     format: Format,
 }
 
@@ -534,6 +537,26 @@ fn run(cli: Cli) -> Result<(String, u8)> {
     })
 }
 
+/// clap's error message on one line: the error, then its details (the possible values, clap's
+/// suggestion as "did you mean ..."), without the usage and the pointer to `--help`.
+fn one_line(rendered: &str) -> String {
+    let mut lines = rendered.lines().map(str::trim).filter(|l| !l.is_empty());
+    let mut out = lines
+        .next()
+        .unwrap_or("invalid arguments")
+        .trim_start_matches("error: ")
+        .to_string();
+    for l in lines.take_while(|l| !l.starts_with("Usage:") && !l.starts_with("For more information")) {
+        let l = match l.strip_prefix("tip: a similar ").and_then(|t| t.split_once(" exists: ")) {
+            Some((_, name)) => format!("did you mean {name}?"),
+            None => l.trim_start_matches("tip: ").to_string(),
+        };
+        out.push_str(if l.starts_with('[') { " " } else { "; " });
+        out.push_str(&l);
+    }
+    out
+}
+
 fn main() -> ExitCode {
     // A bug must still end in one readable line and status 2, not a backtrace.
     std::panic::set_hook(Box::new(|info| {
@@ -566,13 +589,7 @@ fn main() -> ExitCode {
                     ExitCode::SUCCESS
                 };
             }
-            let text = e.render().to_string();
-            let first = text
-                .lines()
-                .next()
-                .unwrap_or("invalid arguments")
-                .trim_start_matches("error: ");
-            eprintln!("brunovsky: {first} (see --help)");
+            eprintln!("brunovsky: {} (see --help)", one_line(&e.render().to_string()));
             return ExitCode::from(2);
         }
     };

@@ -62,6 +62,34 @@ fn text_matrix(out: &mut String, name: &str, m: &nalgebra::DMatrix<f64>) {
     }
 }
 
+/// One line per joint whose `--q` value lies outside its `limits` in the robot file, naming the
+/// joint, the value and the limits (the evaluation goes on: the model is defined there).
+pub fn limit_warnings(robot: &Robot, q: &[f64]) -> Vec<String> {
+    robot
+        .joints
+        .iter()
+        .zip(q)
+        .enumerate()
+        .filter_map(|(i, (j, &v))| {
+            let (lo, hi) = j.limits?;
+            let unit = match j.kind {
+                brunovsky_robot::JointType::Revolute => "rad",
+                brunovsky_robot::JointType::Prismatic => "m",
+            };
+            (v < lo || v > hi).then(|| {
+                format!(
+                    "--q: joint {} = {} {unit} is outside its limits [{}, {}] {unit} in `{}`",
+                    i + 1,
+                    crate::util::num(v),
+                    crate::util::num(lo),
+                    crate::util::num(hi),
+                    robot.name
+                )
+            })
+        })
+        .collect()
+}
+
 /// Runs `brunovsky robot`.
 pub fn run(o: &RobotOpts<'_>) -> Result<String> {
     let robot = Robot::load(o.file).map_err(robot_err)?;
@@ -103,6 +131,9 @@ pub fn run(o: &RobotOpts<'_>) -> Result<String> {
         Some(t) => vec_for("--qd", t, &robot)?,
         None => vec![0.0; robot.dof()],
     };
+    for w in limit_warnings(&robot, &q) {
+        eprintln!("brunovsky: warning: {w}");
+    }
     let model = Model::new(robot).map_err(robot_err)?;
     let e = model.evaluate(&q, &qd);
     let t = nalgebra::DMatrix::from_fn(4, 4, |i, j| e.t[(i, j)]);
@@ -138,7 +169,11 @@ pub fn run(o: &RobotOpts<'_>) -> Result<String> {
         }
         other => Err(CliError::arg(
             "--format",
-            format!("`{other:?}` is not available for `robot`; expected json or text"),
+            format!(
+                "`robot` prints {}; not {}",
+                crate::util::names(crate::util::ROBOT_FORMATS),
+                other.name()
+            ),
         )),
     }
 }

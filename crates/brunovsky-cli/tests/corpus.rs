@@ -73,6 +73,16 @@ const SYSTEM_FILES: &[(&str, &str, &[&str])] = &[
     ),
     ("unknown_function.toml", "6:7", &["unknown function `sinh`"]),
     ("expression_error.toml", "6:17", &["expression error at `^`"]),
+    (
+        "double_star_power.toml",
+        "8:25",
+        &["expression error at `*`", "use ^ for powers"],
+    ),
+    (
+        "juxtaposed_names.toml",
+        "8:15",
+        &["expression error at name `x1`: expected an operator"],
+    ),
     ("nonfinite_param.toml", "6:5", &["parameter `K` = NaN", "finite"]),
     ("infinite_param.toml", "6:5", &["parameter `K` = inf", "finite"]),
     ("state_as_param.toml", "6:1", &["`x2` is declared as a state"]),

@@ -217,7 +217,7 @@ fn bad_input_exits_2_with_one_line() {
             "--format",
             "csv",
         ],
-        &["--format", "json or text"],
+        &["--format", "[possible values: text, json]"],
     );
     fails_naming(
         &["robot", "robots/no_such.toml", "--q", "0"],

@@ -43,7 +43,7 @@ pub enum ControlError {
     /// polynomial would have complex coefficients and no real gain exists.
     #[error(
         "pole #{index} = {re} + {im}i has no complex-conjugate partner {re} - {im}i in the list \
-         (matched within {tol}); a real gain needs conjugate-symmetric poles"
+         (matched within {tol:.1e}); a real gain needs conjugate-symmetric poles"
     )]
     MissingConjugate {
         /// Index of the unmatched pole.

@@ -117,7 +117,8 @@ pub enum SystemFileProblem {
     },
     /// An expression string does not parse.
     Expression {
-        /// The offending token.
+        /// The offending token as the expression parser describes it, quoted: `` `*` ``,
+        /// ``name `x1` ``, ``number `2` ``, `end of input`.
         token: String,
         /// What the expression grammar expected there.
         expected: String,
@@ -214,7 +215,7 @@ impl fmt::Display for SystemFileProblem {
         match self {
             Self::Toml { message } => write!(f, "{}", message.trim_end()),
             Self::Expression { token, expected } => {
-                write!(f, "expression error at `{token}`: expected {expected}")
+                write!(f, "expression error at {token}: expected {expected}")
             }
             Self::InvalidExpression { expression, message } => {
                 write!(f, "invalid expression \"{expression}\": {message}")
@@ -259,8 +260,9 @@ impl fmt::Display for SystemFileProblem {
             ),
             Self::InvalidParameterValue { name, value } => write!(
                 f,
-                "parameter `{name}` = {value}: expected a finite number, or the string \"symbolic\" \
-                 to keep it a symbol"
+                "parameter `{name}` = {value}: expected a finite number, a constant expression \
+                 string of numbers, pi and + - * / ^ (\"1/12\", \"pi/2\", \"-3\"), or the string \
+                 \"symbolic\" to keep it a symbol"
             ),
             Self::RegionUnknownState { name, states } => write!(
                 f,

@@ -8,6 +8,7 @@
 //! output = "q2"                  # optional; a list of strings for several outputs
 //! [params]                       # a number binds; "symbolic" keeps the symbol
 //! J1 = 1.0
+//! J2 = "1/12"                    # a constant expression (numbers, pi, + - * / ^) binds too
 //! K  = "symbolic"
 //! [dynamics]
 //! f = ["w1", "w2", "(-F1*w1 - K/N*(q2 - q1/N))/J1", "(-F2*w2 - K*(q2 - q1/N) - m*g*d*cos(q2))/J2"]
@@ -126,7 +127,7 @@ impl<'de> Deserialize<'de> for OneOrMany {
     }
 }
 
-/// A `[params]` value: a number, or a string (only `"symbolic"` is valid).
+/// A `[params]` value: a number, or a string (`"symbolic"` or a constant expression).
 enum ParamValue {
     Number(f64),
     Text(String),
@@ -138,7 +139,7 @@ impl<'de> Deserialize<'de> for ParamValue {
         impl<'de> Visitor<'de> for V {
             type Value = ParamValue;
             fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-                f.write_str("a number, or the string \"symbolic\"")
+                f.write_str("a number, a constant expression string such as \"1/12\" or \"pi/2\", or the string \"symbolic\"")
             }
             fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<ParamValue, E> {
                 Ok(ParamValue::Number(v))
@@ -155,6 +156,18 @@ impl<'de> Deserialize<'de> for ParamValue {
         }
         d.deserialize_any(V)
     }
+}
+
+/// The value of a parameter written as a constant expression string (`"1/12"`, `"pi/2"`,
+/// `"-3"`, `"9.81*0.5"`): `Some` when it parses, uses no name but `pi` and is finite.
+fn constant_value(text: &str) -> Option<f64> {
+    let e = brunovsky_sym::parse(text.trim()).ok()?;
+    if !e.free_symbols().is_empty() {
+        return None;
+    }
+    e.eval(&std::collections::HashMap::new())
+        .ok()
+        .filter(|v| v.is_finite())
 }
 
 /// A system file: the system and its region of interest.
@@ -200,8 +213,9 @@ pub fn load_system(path: impl AsRef<Path>) -> Result<ControlAffine, PlantError> 
 /// `g` is either a list of columns, one per input in `inputs` order
 /// (`g = [["0", "0", "1/J1", "0"]]`), or — for exactly one input — the
 /// flat list of that column (`g = ["0", "0", "1/J1", "0"]`). A parameter is
-/// bound by a number and kept symbolic by the string `"symbolic"`; every
-/// symbol used must be a state or a parameter.
+/// bound by a number or a constant expression string (`"1/12"`, `"pi/2"`, `"-3"`: numbers,
+/// `pi`, `+ - * / ^` and the functions, evaluated to the nearest `f64`) and kept symbolic by
+/// the string `"symbolic"`; every symbol used must be a state or a parameter.
 ///
 /// # Errors
 /// [`PlantError::SystemFile`] with the file position and a
@@ -292,6 +306,7 @@ pub fn parse_system_file(src: &str, origin: &str) -> Result<SystemFile, PlantErr
         let v = match value.get_ref() {
             ParamValue::Number(v) if v.is_finite() => Some(*v),
             ParamValue::Text(t) if t == SYMBOLIC => None,
+            ParamValue::Text(t) if constant_value(t).is_some() => constant_value(t),
             ParamValue::Number(v) => {
                 return Err(cx.err(
                     value.span().start,
@@ -468,7 +483,6 @@ impl Cx<'_> {
                 token,
                 expected,
             } => {
-                let token = token.trim_matches('`').to_string();
                 self.err(
                     self.offset_in(s, line, column),
                     SystemFileProblem::Expression { token, expected },

@@ -239,6 +239,25 @@ fn symbolic_parameters_and_both_g_forms() {
     // integer parameter values are numbers too
     let sys3 = parse_system(&GOOD.replace("a = 2.0", "a = 2"), "int.toml").unwrap();
     assert_eq!(sys3.params().get(&Symbol::new("a")), Some(&Some(2.0)));
+    // constant expression strings bind like numbers (to the nearest double)
+    for (text, value) in [
+        ("\"1/12\"", 1.0 / 12.0),
+        ("\"pi/2\"", std::f64::consts::FRAC_PI_2),
+        ("\"-3\"", -3.0),
+        ("\"2*9.81\"", 19.62),
+        ("\" 1/4 \"", 0.25),
+    ] {
+        let sys = parse_system(&GOOD.replace("a = 2.0", &format!("a = {text}")), "expr.toml")
+            .unwrap_or_else(|e| panic!("{text}: {e}"));
+        assert_eq!(sys.params().get(&Symbol::new("a")), Some(&Some(value)), "{text}");
+    }
+    // ... and a value with a name, or an infinite one, is an error naming the parameter
+    for bad in ["\"x1/2\"", "\"1/0\"", "\"1e400\"", "\"sym\""] {
+        let e = parse_system(&GOOD.replace("a = 2.0", &format!("a = {bad}")), "bad.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("parameter `a`") && e.contains("constant expression"), "{bad}: {e}");
+    }
     // a system without inputs
     let none = "name = \"free\"\nstates = [\"x\"]\n[dynamics]\nf = [\"-x\"]\n";
     assert_eq!(parse_system(none, "free.toml").unwrap().m(), 0);

@@ -119,9 +119,9 @@ struct InertiaDoc {
 #[serde(deny_unknown_fields)]
 struct ToolDoc {
     #[serde(default)]
-    xyz: Option<[Num; 3]>,
+    xyz: Option<Spanned<Vec<Num>>>,
     #[serde(default)]
-    rpy: Option<[Num; 3]>,
+    rpy: Option<Spanned<Vec<Num>>>,
 }
 
 #[derive(Deserialize)]
@@ -134,9 +134,9 @@ struct JointDoc {
     d: Num,
     theta: Num,
     #[serde(default)]
-    limits: Option<Spanned<[Num; 2]>>,
+    limits: Option<Spanned<Vec<Num>>>,
     mass: Spanned<Num>,
-    com: [Num; 3],
+    com: Spanned<Vec<Num>>,
     inertia: Spanned<InertiaDoc>,
     #[serde(default)]
     gear: Option<Spanned<Num>>,
@@ -145,7 +145,7 @@ struct JointDoc {
     #[serde(default)]
     viscous: Option<Spanned<Num>>,
     #[serde(default)]
-    coulomb: Option<[Num; 2]>,
+    coulomb: Option<Spanned<Vec<Num>>>,
 }
 
 #[derive(Deserialize)]
@@ -155,7 +155,7 @@ struct RobotDoc {
     source: String,
     convention: ConventionDoc,
     #[serde(default)]
-    gravity: Option<[Num; 3]>,
+    gravity: Option<Spanned<Vec<Num>>>,
     #[serde(default)]
     tool: Option<ToolDoc>,
     joint: Spanned<Vec<JointDoc>>,
@@ -186,6 +186,27 @@ impl Cx<'_> {
             message,
         }
     }
+
+    /// The `N` entries of the array `key` (`what` says what they are, e.g. `[x, y, z] in m`),
+    /// or an error naming the key, the length given and the length required; `prefix` is
+    /// `"joint 2: "` for a joint's key, else empty.
+    fn fixed<const N: usize>(
+        &self,
+        v: &Spanned<Vec<Num>>,
+        prefix: &str,
+        key: &str,
+        what: &str,
+    ) -> Result<[f64; N], RobotError> {
+        let got = v.get_ref().len();
+        if got != N {
+            let entries = if got == 1 { "entry" } else { "entries" };
+            return Err(self.err(
+                v.span().start,
+                format!("{prefix}`{key}` has {got} {entries}; expected exactly {N}: {what}"),
+            ));
+        }
+        Ok(std::array::from_fn(|i| v.get_ref()[i].0))
+    }
 }
 
 impl Robot {
@@ -208,7 +229,8 @@ impl Robot {
     /// # Errors
     /// [`RobotError::File`] with line and column for malformed TOML, an unknown or missing key, a
     /// value that is not a number or constant expression, a negative mass, motor inertia or
-    /// viscous friction, an inertia tensor that is not positive semidefinite (a negative eigenvalue beyond a relative `1e-9`), a zero gear ratio, limits with
+    /// viscous friction, an array key (`gravity`, `com`, `limits`, `coulomb`, `tool.xyz`,
+    /// `tool.rpy`) with the wrong number of entries, an inertia tensor that is not positive semidefinite (a negative eigenvalue beyond a relative `1e-9`), a zero gear ratio, limits with
     /// `lo > hi`, or no joints.
     pub fn parse(src: &str, origin: &str) -> Result<Robot, RobotError> {
         let cx = Cx { src, origin };
@@ -260,21 +282,26 @@ impl Robot {
                 Some(s) => s.get_ref().0,
                 None => 1.0,
             };
+            let prefix = format!("joint {n}: ");
             let limits = match &j.limits {
                 Some(s) => {
-                    let [lo, hi] = *s.get_ref();
-                    if lo.0 > hi.0 {
+                    let [lo, hi] = cx.fixed::<2>(s, &prefix, "limits", "[lo, hi] in rad (revolute) or m (prismatic)")?;
+                    if lo > hi {
                         return Err(cx.err(
                             s.span().start,
                             format!(
-                                "joint {n}: `limits` = [{}, {}]: lower bound exceeds upper bound; expected [lo, hi] with lo <= hi",
-                                lo.0, hi.0
+                                "joint {n}: `limits` = [{lo}, {hi}]: lower bound exceeds upper bound; expected [lo, hi] with lo <= hi"
                             ),
                         ));
                     }
-                    Some((lo.0, hi.0))
+                    Some((lo, hi))
                 }
                 None => None,
+            };
+            let com = cx.fixed::<3>(&j.com, &prefix, "com", "[x, y, z] in m, in the link frame")?;
+            let coulomb = match &j.coulomb {
+                Some(c) => cx.fixed::<2>(c, &prefix, "coulomb", "[for qd > 0, for qd < 0] at the motor")?,
+                None => [0.0, 0.0],
             };
             let ispan = j.inertia.span().start;
             let idoc = j.inertia.into_inner();
@@ -298,14 +325,31 @@ impl Robot {
                 theta: j.theta.0,
                 limits,
                 mass,
-                com: j.com.map(|v| v.0),
+                com,
                 inertia,
                 gear,
                 motor_inertia,
                 viscous,
-                coulomb: j.coulomb.map_or([0.0, 0.0], |c| c.map(|v| v.0)),
+                coulomb,
             });
         }
+        let gravity = match &doc.gravity {
+            Some(g) => cx.fixed::<3>(g, "", "gravity", "[gx, gy, gz] in m/s^2, in the base frame")?,
+            None => [0.0, 0.0, -9.81],
+        };
+        let tool = match &doc.tool {
+            Some(t) => Some(Tool {
+                xyz: match &t.xyz {
+                    Some(v) => cx.fixed::<3>(v, "", "tool.xyz", "[x, y, z] in m")?,
+                    None => [0.0; 3],
+                },
+                rpy: match &t.rpy {
+                    Some(v) => cx.fixed::<3>(v, "", "tool.rpy", "[roll, pitch, yaw] in rad")?,
+                    None => [0.0; 3],
+                },
+            }),
+            None => None,
+        };
         Ok(Robot {
             name: doc.name,
             source: doc.source,
@@ -314,11 +358,8 @@ impl Robot {
                 ConventionDoc::Modified => DhConvention::Modified,
             },
             joints,
-            gravity: doc.gravity.map_or([0.0, 0.0, -9.81], |g| g.map(|v| v.0)),
-            tool: doc.tool.map(|t| Tool {
-                xyz: t.xyz.map_or([0.0; 3], |v| v.map(|x| x.0)),
-                rpy: t.rpy.map_or([0.0; 3], |v| v.map(|x| x.0)),
-            }),
+            gravity,
+            tool,
         })
     }
 }

@@ -113,3 +113,71 @@ fn broken_files_are_reported_with_position_key_and_alternatives() {
     );
     fails("name = [\n", 1, &[]);
 }
+
+/// Arrays of a fixed size are strict: too many entries are an error as well as too few, and the
+/// message names the key, the length given and the length required.
+#[test]
+fn arrays_have_their_exact_length() {
+    let src = base();
+    let g = line_of(&src, "gravity");
+    fails(
+        &src.replacen("gravity = [0, -9.81, 0]", "gravity = [0, 0, -9.81, 0]", 1),
+        g,
+        &["`gravity`", "4 entries", "exactly 3", "m/s^2"],
+    );
+    fails(
+        &src.replacen("gravity = [0, -9.81, 0]", "gravity = [-9.81]", 1),
+        g,
+        &["`gravity`", "1 entry", "exactly 3"],
+    );
+    let c = line_of(&src, "com =");
+    fails(
+        &src.replacen("com = [-0.5, 0, 0]", "com = [-0.5, 0, 0, 1]", 1),
+        c,
+        &["joint 1", "`com`", "4 entries", "exactly 3"],
+    );
+    let lim = line_of(&src, "limits");
+    fails(
+        &src.replacen("limits = [\"-pi\", \"pi\"]", "limits = [\"-pi\", 0, \"pi\"]", 1),
+        lim,
+        &["joint 1", "`limits`", "3 entries", "exactly 2"],
+    );
+    let m = line_of(&src, "mass = 1");
+    fails(
+        &src.replacen("mass = 1\n", "mass = 1\ncoulomb = [0.1]\n", 1),
+        m + 1,
+        &["joint 1", "`coulomb`", "1 entry", "exactly 2"],
+    );
+    let with_tool = src.replacen(
+        "gravity = [0, -9.81, 0]\n",
+        "gravity = [0, -9.81, 0]\n\n[tool]\nxyz = [0, 0, 0.1, 0]\n",
+        1,
+    );
+    fails(
+        &with_tool,
+        line_of(&with_tool, "xyz"),
+        &["`tool.xyz`", "4 entries", "exactly 3"],
+    );
+    let with_tool = src.replacen(
+        "gravity = [0, -9.81, 0]\n",
+        "gravity = [0, -9.81, 0]\n\n[tool]\nrpy = [0, 0]\n",
+        1,
+    );
+    fails(
+        &with_tool,
+        line_of(&with_tool, "rpy"),
+        &["`tool.rpy`", "2 entries", "exactly 3"],
+    );
+    // the exact lengths still parse, to the values written
+    let ok = Robot::parse(
+        &src.replacen(
+            "gravity = [0, -9.81, 0]\n",
+            "gravity = [0, -9.81, 0]\n\n[tool]\nxyz = [0, 0, 0.1]\nrpy = [0, 0, \"pi/2\"]\n",
+            1,
+        ),
+        "ok.toml",
+    )
+    .unwrap();
+    assert_eq!(ok.gravity, [0.0, -9.81, 0.0]);
+    assert_eq!(ok.tool.unwrap().rpy[2], std::f64::consts::FRAC_PI_2);
+}

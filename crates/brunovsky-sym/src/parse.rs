@@ -375,6 +375,7 @@ impl Parser {
     }
 
     fn atom(&mut self) -> Result<Expr, SymError> {
+        let prev = self.pos.checked_sub(1).map(|i| self.toks[i].clone());
         let t = self.bump();
         match &t.tok {
             Tok::Num(s) => match decimal(s) {
@@ -444,6 +445,15 @@ impl Parser {
                 }
                 Ok(e)
             }
+            // `x**2`: the second `*` right after the first
+            Tok::Op('*')
+                if prev.is_some_and(|p| p.tok == Tok::Op('*') && p.line == t.line && p.col + 1 == t.col) =>
+            {
+                Err(self.err(
+                    &t,
+                    "a number, a name, a function call, `-` or `(` (use ^ for powers: `x^2`, not `x**2`)",
+                ))
+            }
             _ => Err(self.err(&t, "a number, a name, a function call, `-` or `(`")),
         }
     }
@@ -466,6 +476,7 @@ impl Parser {
 /// assert!(matches!(parse("x +\n  * y"), Err(SymError::ParseError { line: 2, column: 3, .. })));
 /// assert!(matches!(parse("foo(x)"), Err(SymError::UnknownFunction { .. })));
 /// assert!(matches!(parse("1/0"), Err(SymError::DivisionByZero { .. })));
+/// assert!(parse("c*x3**2").unwrap_err().to_string().contains("use ^ for powers"));
 /// ```
 pub fn parse(src: &str) -> Result<Expr, SymError> {
     let toks = lex(src)?;
