@@ -102,7 +102,11 @@ pub fn state_box_over(
         if lo > hi {
             return Err(CliError::arg(
                 arg,
-                format!("`{entry}`: lower bound {lo} exceeds upper bound {hi}"),
+                format!(
+                    "`{entry}`: lower bound {} exceeds upper bound {}",
+                    crate::util::num(lo),
+                    crate::util::num(hi)
+                ),
             ));
         }
         bounds[i] = (lo, hi);
@@ -143,7 +147,11 @@ pub fn tspan(arg: &str, text: &str) -> Result<Vec<f64>> {
     if let Some(w) = ts.windows(2).find(|w| w[1] <= w[0]) {
         return Err(CliError::arg(
             arg,
-            format!("times must increase strictly; {} is followed by {}", w[0], w[1]),
+            format!(
+                "times must increase strictly; {} is followed by {}",
+                crate::util::num(w[0]),
+                crate::util::num(w[1])
+            ),
         ));
     }
     Ok(ts)

@@ -119,7 +119,7 @@ fn broken_files_are_reported_with_position_key_and_alternatives() {
 #[test]
 fn arrays_have_their_exact_length() {
     let src = base();
-    let g = line_of(&src, "gravity");
+    let g = line_of(&src, "gravity =");
     fails(
         &src.replacen("gravity = [0, -9.81, 0]", "gravity = [0, 0, -9.81, 0]", 1),
         g,
