@@ -22,7 +22,6 @@ use crate::error::ControlError;
 use crate::feedback::{
     ConstantOutput, DynLawParts, FeedbackLinearizingController, SineOutput, singular_crossing,
 };
-use crate::poles::chain_gains_real;
 use crate::sim::DynControlLaw;
 
 thread_local! {
@@ -106,14 +105,15 @@ impl DynLinearizingController {
     }
 
     /// Derives the tuple of output `h` of `sys` and places the poles of
-    /// $A_c + B_c k^\top$ at `poles` (real, $n$ of them).
+    /// $A_c + B_c k^\top$ at `poles` ($n$ of them: `f64`, or `Complex64` with complex poles in
+    /// conjugate pairs).
     ///
     /// # Errors
     /// Lie errors (relative degree below $n$, …), [`ControlError::PoleCount`], pole errors.
-    pub fn with_poles(
+    pub fn with_poles<P: Copy + Into<crate::Complex64>>(
         sys: &ControlAffine,
         h: &brunovsky_sym::Expr,
-        poles: &[f64],
+        poles: &[P],
     ) -> Result<Self, ControlError> {
         if poles.len() != sys.n() {
             return Err(ControlError::PoleCount {
@@ -122,7 +122,7 @@ impl DynLinearizingController {
             });
         }
         let lin = FeedbackLinearization::new(sys, h)?;
-        let k = chain_gains_real(poles)?;
+        let k = crate::poles::chain_gains_of(poles)?;
         Self::new(&lin, k.as_slice())
     }
 

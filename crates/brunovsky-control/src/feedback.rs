@@ -47,7 +47,8 @@ use nalgebra::{SMatrix, SVector};
 
 use crate::error::ControlError;
 use crate::lyapunov::{CompiledField, bound_params};
-use crate::poles::chain_gains_real;
+use crate::Complex64;
+use crate::poles::chain_gains_of;
 
 /// Up to this many arguments $(x, w)$ of the controller's law live on the stack in
 /// [`FeedbackLinearizingController::control`]; larger systems use a per-thread buffer.
@@ -330,12 +331,18 @@ impl<const N: usize> FeedbackLinearizingController<N> {
     }
 
     /// Derives the tuple of output `h` of `sys` and places the poles of
-    /// $A_c + B_c k^\top$ at `poles` (real, `N` of them).
+    /// $A_c + B_c k^\top$ at `poles` (`N` of them: `f64` for real poles, or [`Complex64`]
+    /// with complex poles in conjugate pairs).
     ///
     /// # Errors
     /// Lie errors (relative degree below `N`, …), [`ControlError::PoleCount`],
-    /// pole and shape errors.
-    pub fn with_poles(sys: &ControlAffine, h: &Expr, poles: &[f64]) -> Result<Self, ControlError> {
+    /// pole errors ([`ControlError::MissingConjugate`] for an unpaired complex pole) and shape
+    /// errors.
+    pub fn with_poles<P: Copy + Into<Complex64>>(
+        sys: &ControlAffine,
+        h: &Expr,
+        poles: &[P],
+    ) -> Result<Self, ControlError> {
         if poles.len() != N {
             return Err(ControlError::PoleCount {
                 n: N,
@@ -343,7 +350,7 @@ impl<const N: usize> FeedbackLinearizingController<N> {
             });
         }
         let lin = FeedbackLinearization::new(sys, h)?;
-        let k = chain_gains_real(poles)?;
+        let k = chain_gains_of(poles)?;
         Self::new(&lin, SVector::<f64, N>::from_column_slice(k.as_slice()))
     }
 
@@ -516,12 +523,16 @@ impl<const N: usize> FusedLinearizedLoop<N> {
     }
 
     /// Derives the tuple of output `h` of `sys` and places the poles of
-    /// $A_c + B_c k^\top$ at `poles` (real, `N` of them), as
+    /// $A_c + B_c k^\top$ at `poles` (`N` of them, real or complex-conjugate pairs), as
     /// [`FeedbackLinearizingController::with_poles`].
     ///
     /// # Errors
     /// Lie errors, [`ControlError::PoleCount`], pole, shape and compilation errors.
-    pub fn with_poles(sys: &ControlAffine, h: &Expr, poles: &[f64]) -> Result<Self, ControlError> {
+    pub fn with_poles<P: Copy + Into<Complex64>>(
+        sys: &ControlAffine,
+        h: &Expr,
+        poles: &[P],
+    ) -> Result<Self, ControlError> {
         if poles.len() != N {
             return Err(ControlError::PoleCount {
                 n: N,
@@ -529,7 +540,7 @@ impl<const N: usize> FusedLinearizedLoop<N> {
             });
         }
         let lin = FeedbackLinearization::new(sys, h)?;
-        let k = chain_gains_real(poles)?;
+        let k = chain_gains_of(poles)?;
         Self::new(&lin, &SVector::<f64, N>::from_column_slice(k.as_slice()))
     }
 

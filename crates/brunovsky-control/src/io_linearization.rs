@@ -53,7 +53,6 @@ use crate::feedback::{
     rename_states,
 };
 use crate::lyapunov::{Equilibrium, linearize_at};
-use crate::poles::chain_gains_real;
 
 thread_local! {
     /// Arguments and outputs of the controller's programs (per thread, sized once).
@@ -160,14 +159,15 @@ impl<const N: usize, const R: usize> IoLinearizingController<N, R> {
     }
 
     /// As [`IoLinearizingController::new`] with $k$ placing the poles of the error
-    /// dynamics at `poles` (`R` real poles).
+    /// dynamics at `poles` (`R` poles: `f64`, or `Complex64` with complex poles in conjugate
+    /// pairs).
     ///
     /// # Errors
     /// [`ControlError::PoleCount`], pole errors, and those of `new`.
-    pub fn with_poles(
+    pub fn with_poles<P: Copy + Into<crate::Complex64>>(
         sys: &ControlAffine,
         h: &Expr,
-        poles: &[f64],
+        poles: &[P],
         zero_dynamics_at: &[f64],
     ) -> Result<Self, ControlError> {
         if poles.len() != R {
@@ -176,7 +176,7 @@ impl<const N: usize, const R: usize> IoLinearizingController<N, R> {
                 got: poles.len(),
             });
         }
-        let k = chain_gains_real(poles)?;
+        let k = crate::poles::chain_gains_of(poles)?;
         Self::new(
             sys,
             h,

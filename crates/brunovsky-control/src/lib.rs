@@ -5,7 +5,7 @@
 //!
 //! - pole placement on the chain of integrators (closed form, any poles) and
 //!   Ackermann's formula for a single-input pair, in the project's convention
-//!   `u = k^T x`: [`chain_gains`], [`chain_gains_real`], [`ackermann`],
+//!   `u = k^T x`: [`chain_gains`], [`chain_gains_real`], [`chain_gains_of`], [`ackermann`],
 //!   [`controllability`];
 //! - resolved motion rate control and its variants on the kinematic two-link
 //!   arm $\dot q = u$ (the slides' table): [`RmrcMethod`], [`rmrc_run`],
@@ -87,7 +87,7 @@ pub use mimo::{
 };
 pub use poles::{
     CONJUGATE_RTOL, CONTROLLABILITY_RTOL, Complex64, Controllability, ackermann, ackermann_static,
-    ackermann_with_rtol, chain_gains, chain_gains_real, chain_gains_static, check_conjugate_symmetry,
+    ackermann_with_rtol, chain_gains, chain_gains_of, chain_gains_real, chain_gains_static, check_conjugate_symmetry,
     closed_loop_poles, controllability, controllability_matrix, integrator_chain, monic_poly_from_roots,
     singular_values,
 };

@@ -23,7 +23,6 @@ use nalgebra::{DMatrix, DVector, SVector};
 
 use crate::error::ControlError;
 use crate::feedback::{AffineDynamics, singular_crossing};
-use crate::poles::chain_gains_real;
 
 /// The MIMO feedback-linearizing controller (module docs).
 #[derive(Debug, Clone)]
@@ -110,14 +109,15 @@ impl MimoFeedbackLinearizing {
         })
     }
 
-    /// The controller with the poles `poles[i]` for chain $i$ (real, $r_i$ of them).
+    /// The controller with the poles `poles[i]` for chain $i$ ($r_i$ of them: `f64`, or
+    /// `Complex64` with complex poles in conjugate pairs within the chain).
     ///
     /// # Errors
     /// As [`MimoFeedbackLinearizing::new`]; pole errors.
-    pub fn with_poles(
+    pub fn with_poles<P: Copy + Into<crate::Complex64>>(
         sys: &ControlAffine,
         lin: &MimoLinearization,
-        poles: &[Vec<f64>],
+        poles: &[Vec<P>],
     ) -> Result<Self, ControlError> {
         if poles.len() != lin.r.len() {
             return Err(ControlError::Shape {
@@ -131,7 +131,7 @@ impl MimoFeedbackLinearizing {
             if p.len() != ri {
                 return Err(ControlError::PoleCount { got: p.len(), n: ri });
             }
-            k.push(chain_gains_real(p)?.as_slice().to_vec());
+            k.push(crate::poles::chain_gains_of(p)?.as_slice().to_vec());
         }
         Self::new(sys, lin, &k)
     }

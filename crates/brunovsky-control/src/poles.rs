@@ -155,6 +155,25 @@ pub fn chain_gains_real(poles: &[f64]) -> Result<DVector<f64>, ControlError> {
     chain_gains(&p)
 }
 
+/// [`chain_gains`] for poles of any type that converts to [`Complex64`]: `f64` (real poles) or
+/// `Complex64` (complex poles in conjugate pairs), as the `with_poles` constructors take them.
+///
+/// # Errors
+/// As [`chain_gains`]: [`ControlError::NonFinitePole`], [`ControlError::MissingConjugate`].
+///
+/// # Examples
+/// ```
+/// use brunovsky_control::{chain_gains_of, Complex64};
+/// // (s + 1 - 2i)(s + 1 + 2i) = s^2 + 2 s + 5
+/// let k = chain_gains_of(&[Complex64::new(-1.0, 2.0), Complex64::new(-1.0, -2.0)]).unwrap();
+/// assert_eq!(k.as_slice(), &[-5.0, -2.0]);
+/// assert_eq!(chain_gains_of(&[-1.0, -2.0]).unwrap().as_slice(), &[-2.0, -3.0]);
+/// ```
+pub fn chain_gains_of<P: Copy + Into<Complex64>>(poles: &[P]) -> Result<DVector<f64>, ControlError> {
+    let p: Vec<Complex64> = poles.iter().map(|&x| x.into()).collect();
+    chain_gains(&p)
+}
+
 /// [`chain_gains`] into a fixed-size vector (`N` poles, `N`-vector gain).
 ///
 /// # Errors

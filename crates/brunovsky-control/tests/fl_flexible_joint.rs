@@ -31,6 +31,42 @@ fn gains_follow_the_project_convention() {
     }
 }
 
+/// Complex-conjugate poles: -1 +- 2i, -3, -4 give (s^2 + 2 s + 5)(s^2 + 7 s + 12)
+/// = s^4 + 9 s^3 + 31 s^2 + 59 s + 60, so k = (-60, -59, -31, -9) exactly; the closed loop has
+/// those eigenvalues (to the eigen-solver's rounding), in both the fixed-size and the run-time
+/// controller. An unpaired complex pole is an error naming it.
+#[test]
+fn complex_conjugate_poles_are_placed() {
+    use brunovsky_control::{Complex64, DynLinearizingController};
+    let sys = FlexibleJoint::default().control_affine();
+    let poles = [
+        Complex64::new(-1.0, 2.0),
+        Complex64::new(-1.0, -2.0),
+        Complex64::new(-3.0, 0.0),
+        Complex64::new(-4.0, 0.0),
+    ];
+    let ctrl = FeedbackLinearizingController::<4>::with_poles(&sys, &sys.outputs()[0], &poles).unwrap();
+    assert_eq!(ctrl.gains().as_slice(), &[-60.0, -59.0, -31.0, -9.0]);
+    let mut eig: Vec<Complex64> = ctrl.closed_loop_matrix().complex_eigenvalues().iter().copied().collect();
+    for p in poles {
+        let (i, d) = eig
+            .iter()
+            .enumerate()
+            .map(|(i, e)| (i, (e - p).norm()))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .unwrap();
+        assert!(d < 1e-8, "{p} not among the eigenvalues: {eig:?}");
+        eig.remove(i);
+    }
+    let dynamic = DynLinearizingController::with_poles(&sys, &sys.outputs()[0], &poles).unwrap();
+    assert_eq!(dynamic.gains().as_slice(), ctrl.gains().as_slice());
+    let unpaired = [poles[0], poles[0], poles[2], poles[3]];
+    assert!(
+        FeedbackLinearizingController::<4>::with_poles(&sys, &sys.outputs()[0], &unpaired)
+            .is_err_and(|e| e.to_string().contains("conjugate"))
+    );
+}
+
 #[test]
 fn nonlinear_loop_matches_the_linear_model_to_1e_6() {
     let sys = FlexibleJoint::default().control_affine();
