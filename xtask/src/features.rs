@@ -19,7 +19,9 @@ pub fn parse_tree(text: &str) -> BTreeMap<String, BTreeSet<String>> {
     let mut out: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
     for line in text.lines() {
         let line = line.trim().trim_end_matches(" (*)");
-        let Some((pkg, features)) = line.split_once('|') else { continue };
+        let Some((pkg, features)) = line.split_once('|') else {
+            continue;
+        };
         let pkg = pkg.replace(" (proc-macro)", "");
         let pkg = pkg.split(" (").next().unwrap_or(&pkg).trim().to_string();
         out.entry(pkg)
@@ -60,7 +62,11 @@ fn tree(root: &Path, args: &[&str]) -> Result<BTreeMap<String, BTreeSet<String>>
         .output()
         .with_context(|| format!("running `{cargo} tree`"))?;
     if !out.status.success() {
-        bail!("`cargo tree {}` failed: {}", args.join(" "), String::from_utf8_lossy(&out.stderr));
+        bail!(
+            "`cargo tree {}` failed: {}",
+            args.join(" "),
+            String::from_utf8_lossy(&out.stderr)
+        );
     }
     Ok(parse_tree(&String::from_utf8_lossy(&out.stdout)))
 }
@@ -72,9 +78,14 @@ pub fn check(root: &Path) -> Result<Vec<String>> {
     for bin in BINARIES {
         let alone = tree(root, &["-p", bin, "-e", "normal,build"])?;
         for (pkg, missing, extra) in differences(&ws, &alone) {
-            let mut l = format!("`cargo run -p {bin}` builds {pkg} with other features than `cargo test --workspace`");
+            let mut l = format!(
+                "`cargo run -p {bin}` builds {pkg} with other features than `cargo test --workspace`"
+            );
             if !missing.is_empty() {
-                l.push_str(&format!("; enable {} in crates/brunovsky-workspace-hack", missing.join(", ")));
+                l.push_str(&format!(
+                    "; enable {} in crates/brunovsky-workspace-hack",
+                    missing.join(", ")
+                ));
             }
             if !extra.is_empty() {
                 l.push_str(&format!("; only it enables {}", extra.join(", ")));
@@ -118,11 +129,16 @@ mod tests {
 
     #[test]
     fn trees_parse_and_differences_name_the_features() {
-        let ws = parse_tree("serde v1.0.0|alloc,derive,std\nsyn v2.0.0 (proc-macro)|full\nxtask v0.1.0 (/w/xtask)|\n");
+        let ws = parse_tree(
+            "serde v1.0.0|alloc,derive,std\nsyn v2.0.0 (proc-macro)|full\nxtask v0.1.0 (/w/xtask)|\n",
+        );
         let alone = parse_tree("serde v1.0.0|derive,std\nsyn v2.0.0|full\nnum v1.0.0 (*)|std\n");
         assert_eq!(ws["xtask v0.1.0"], BTreeSet::new());
         let d = differences(&ws, &alone);
-        assert_eq!(d, vec![("serde v1.0.0".to_string(), vec!["alloc".to_string()], vec![])]);
+        assert_eq!(
+            d,
+            vec![("serde v1.0.0".to_string(), vec!["alloc".to_string()], vec![])]
+        );
     }
 
     /// The committed workspace hack is complete: the binaries alone resolve as the tests do.

@@ -77,9 +77,12 @@ fn run(root: &Path, args: &Args) -> Result<ExitCode> {
     if args.quick {
         cmd.arg("--quick");
     }
-    let status = cmd
-        .status()
-        .with_context(|| format!("running `{cargo} run {}-p brunovsky-report`", if args.release { "--release " } else { "" }))?;
+    let status = cmd.status().with_context(|| {
+        format!(
+            "running `{cargo} run {}-p brunovsky-report`",
+            if args.release { "--release " } else { "" }
+        )
+    })?;
     Ok(match status.code() {
         Some(0) => ExitCode::SUCCESS,
         Some(c) => ExitCode::from(u8::try_from(c).unwrap_or(1)),

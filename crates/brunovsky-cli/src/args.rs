@@ -94,7 +94,9 @@ pub fn state_box_over(
             if bound.trim().is_empty() {
                 return Err(CliError::arg(
                     arg,
-                    format!("`{entry}`: the {which} bound of `{name}` is empty; expected `lo..hi`, e.g. `{name}=-pi..pi`"),
+                    format!(
+                        "`{entry}`: the {which} bound of `{name}` is empty; expected `lo..hi`, e.g. `{name}=-pi..pi`"
+                    ),
                 ));
             }
         }
@@ -184,7 +186,10 @@ mod tests {
         let e = state_box_over("--box", Some("q1=0.5.."), &s, &[])
             .unwrap_err()
             .to_string();
-        assert!(e.contains("upper bound of `q1` is empty") && !e.contains("``"), "{e}");
+        assert!(
+            e.contains("upper bound of `q1` is empty") && !e.contains("``"),
+            "{e}"
+        );
         let e = state_box_over("--box", Some("q2=..1"), &s, &[])
             .unwrap_err()
             .to_string();

@@ -26,8 +26,8 @@ use clap::{Parser, Subcommand};
 use crate::error::Result;
 use crate::rmrc::{MethodArg, Solver, SolverOpts};
 use crate::util::{
-    ANALYZE_FORMATS, CHECK_FORMATS, Format, LINEARIZE_FORMATS, RMRC_FORMATS, ROBOT_FORMATS,
-    SIMULATE_FORMATS, SWEEP_FORMATS, formats,
+    ANALYZE_FORMATS, CHECK_FORMATS, Format, LINEARIZE_FORMATS, RMRC_FORMATS, ROBOT_FORMATS, SIMULATE_FORMATS,
+    SWEEP_FORMATS, formats,
 };
 
 /// The derivation allocates millions of small DAG nodes and vectors; mimalloc serves them
@@ -204,7 +204,7 @@ enum Command {
         after_help = "Examples:\n  brunovsky robot robots/puma560.toml --q 0,pi/4,pi,0,pi/4,0 --format json\n  brunovsky robot two_link.toml --flexible-system --stiffness 100,100"
     )]
     Robot {
-        /// The robot file (TOML, see crates/brunovsky-robot).
+        /// The robot file (TOML; every key in robots/README.md).
         file: String,
         /// Joint positions q1,..,qn (rad or m; numbers or pi expressions).
         #[arg(long, allow_hyphen_values = true)]
@@ -547,7 +547,10 @@ fn one_line(rendered: &str) -> String {
         .trim_start_matches("error: ")
         .to_string();
     for l in lines.take_while(|l| !l.starts_with("Usage:") && !l.starts_with("For more information")) {
-        let l = match l.strip_prefix("tip: a similar ").and_then(|t| t.split_once(" exists: ")) {
+        let l = match l
+            .strip_prefix("tip: a similar ")
+            .and_then(|t| t.split_once(" exists: "))
+        {
             Some((_, name)) => format!("did you mean {name}?"),
             None => l.trim_start_matches("tip: ").to_string(),
         };

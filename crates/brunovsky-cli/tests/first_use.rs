@@ -11,7 +11,11 @@ use common::{run, text};
 fn fails_naming(args: &[&str], needles: &[&str], absent: &[&str]) -> String {
     let out = run(args);
     let err = String::from_utf8_lossy(&out.stderr).to_string();
-    assert_eq!(out.status.code(), Some(2), "{args:?} should exit 2; stderr: {err}");
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "{args:?} should exit 2; stderr: {err}"
+    );
     assert!(!err.contains("panicked"), "{err}");
     assert_eq!(err.lines().count(), 1, "{args:?}: one line: {err}");
     assert!(out.stdout.is_empty(), "{args:?}: nothing on stdout");
@@ -79,7 +83,9 @@ fn help_formats(cmd: &[&str]) -> Vec<String> {
     let mut args = cmd.to_vec();
     args.push("--help");
     let help = text(&args);
-    let at = help.find("--format").unwrap_or_else(|| panic!("{cmd:?} --help has --format"));
+    let at = help
+        .find("--format")
+        .unwrap_or_else(|| panic!("{cmd:?} --help has --format"));
     let rest = &help[at..];
     let list = rest
         .find("[possible values: ")
@@ -135,7 +141,13 @@ fn each_subcommand_lists_and_accepts_only_its_formats() {
         &["Csv"],
     );
     fails_naming(
-        &["check", "systems/flexible_joint.toml", "x.toml", "--format", "markdown"],
+        &[
+            "check",
+            "systems/flexible_joint.toml",
+            "x.toml",
+            "--format",
+            "markdown",
+        ],
         &["'markdown'", "text, json"],
         &[],
     );
@@ -145,7 +157,11 @@ fn each_subcommand_lists_and_accepts_only_its_formats() {
 fn clap_suggestions_are_kept() {
     fails_naming(
         &["analyze", "systems/pendulum.toml", "--formt", "json"],
-        &["unexpected argument '--formt'", "did you mean '--format'?", "(see --help)"],
+        &[
+            "unexpected argument '--formt'",
+            "did you mean '--format'?",
+            "(see --help)",
+        ],
         &["Usage:"],
     );
     fails_naming(&["analyse"], &["'analyse'", "did you mean 'analyze'?"], &[]);

@@ -45,9 +45,9 @@ use brunovsky_ode::{Integrator, Rhs, Stats};
 use brunovsky_sym::{Backend, Compiled, Evaluate, Expr, FastProgram, Symbol, compile, compile_with_lets};
 use nalgebra::{SMatrix, SVector};
 
+use crate::Complex64;
 use crate::error::ControlError;
 use crate::lyapunov::{CompiledField, bound_params};
-use crate::Complex64;
 use crate::poles::chain_gains_of;
 
 /// Up to this many arguments $(x, w)$ of the controller's law live on the stack in

@@ -87,9 +87,9 @@ pub use mimo::{
 };
 pub use poles::{
     CONJUGATE_RTOL, CONTROLLABILITY_RTOL, Complex64, Controllability, ackermann, ackermann_static,
-    ackermann_with_rtol, chain_gains, chain_gains_of, chain_gains_real, chain_gains_static, check_conjugate_symmetry,
-    closed_loop_poles, controllability, controllability_matrix, integrator_chain, monic_poly_from_roots,
-    singular_values,
+    ackermann_with_rtol, chain_gains, chain_gains_of, chain_gains_real, chain_gains_static,
+    check_conjugate_symmetry, closed_loop_poles, controllability, controllability_matrix, integrator_chain,
+    monic_poly_from_roots, singular_values,
 };
 pub use quadratic::{EscapeOptions, cancelling_control, closed_loop, detect_escape, open_loop};
 pub use rmrc::{

@@ -47,7 +47,12 @@ fn complex_conjugate_poles_are_placed() {
     ];
     let ctrl = FeedbackLinearizingController::<4>::with_poles(&sys, &sys.outputs()[0], &poles).unwrap();
     assert_eq!(ctrl.gains().as_slice(), &[-60.0, -59.0, -31.0, -9.0]);
-    let mut eig: Vec<Complex64> = ctrl.closed_loop_matrix().complex_eigenvalues().iter().copied().collect();
+    let mut eig: Vec<Complex64> = ctrl
+        .closed_loop_matrix()
+        .complex_eigenvalues()
+        .iter()
+        .copied()
+        .collect();
     for p in poles {
         let (i, d) = eig
             .iter()

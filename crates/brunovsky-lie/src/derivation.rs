@@ -88,6 +88,17 @@ pub fn verdict_words(v: crate::Verdict) -> &'static str {
     }
 }
 
+/// The verdict in words, as [`verdict_words`]: `linearizable away from the singular set`.
+///
+/// ```
+/// assert_eq!(brunovsky_lie::Verdict::NotLinearizable.to_string(), "not linearizable");
+/// ```
+impl std::fmt::Display for crate::Verdict {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(verdict_words(*self))
+    }
+}
+
 impl Derivation {
     /// Runs every step for `sys` over `region`, with the output `output` (when
     /// `None`: the system's first output, else the first linearizing output found).

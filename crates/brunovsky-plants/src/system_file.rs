@@ -482,12 +482,10 @@ impl Cx<'_> {
                 column,
                 token,
                 expected,
-            } => {
-                self.err(
-                    self.offset_in(s, line, column),
-                    SystemFileProblem::Expression { token, expected },
-                )
-            }
+            } => self.err(
+                self.offset_in(s, line, column),
+                SystemFileProblem::Expression { token, expected },
+            ),
             SymError::UnknownFunction { name, line, column } => self.err(
                 self.offset_in(s, line, column),
                 SystemFileProblem::UnknownFunction { name },

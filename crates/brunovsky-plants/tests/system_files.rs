@@ -256,7 +256,10 @@ fn symbolic_parameters_and_both_g_forms() {
         let e = parse_system(&GOOD.replace("a = 2.0", &format!("a = {bad}")), "bad.toml")
             .unwrap_err()
             .to_string();
-        assert!(e.contains("parameter `a`") && e.contains("constant expression"), "{bad}: {e}");
+        assert!(
+            e.contains("parameter `a`") && e.contains("constant expression"),
+            "{bad}: {e}"
+        );
     }
     // a system without inputs
     let none = "name = \"free\"\nstates = [\"x\"]\n[dynamics]\nf = [\"-x\"]\n";

@@ -27,8 +27,11 @@
 //! ```
 //!
 //! Every number may be written as a constant expression string with `pi` (`"pi/2"`,
-//! `"-160*pi/180"`). Unknown keys are errors; every error names the file, the line and the
-//! column, the key, the value and what is valid.
+//! `"-160*pi/180"`). Arrays have exactly the length shown (`gravity`, `com`, `tool.xyz`,
+//! `tool.rpy`: 3; `limits`, `coulomb`: 2). Unknown keys are errors; every error names the file,
+//! the line and the column, the key, the value and what is valid. The user's guide to the format,
+//! with units, conventions and an example per DH convention and joint type, is `robots/README.md`
+//! in the repository.
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -285,7 +288,12 @@ impl Robot {
             let prefix = format!("joint {n}: ");
             let limits = match &j.limits {
                 Some(s) => {
-                    let [lo, hi] = cx.fixed::<2>(s, &prefix, "limits", "[lo, hi] in rad (revolute) or m (prismatic)")?;
+                    let [lo, hi] = cx.fixed::<2>(
+                        s,
+                        &prefix,
+                        "limits",
+                        "[lo, hi] in rad (revolute) or m (prismatic)",
+                    )?;
                     if lo > hi {
                         return Err(cx.err(
                             s.span().start,

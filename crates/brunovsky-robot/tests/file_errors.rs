@@ -181,3 +181,43 @@ fn arrays_have_their_exact_length() {
     assert_eq!(ok.gravity, [0.0, -9.81, 0.0]);
     assert_eq!(ok.tool.unwrap().rpy[2], std::f64::consts::FRAC_PI_2);
 }
+
+/// The examples of `robots/README.md` are valid robot files and show what they say: one per DH
+/// convention, revolute and prismatic joints, the tool and the drive keys.
+#[test]
+fn readme_examples_parse() {
+    use brunovsky_robot::{DhConvention, JointType};
+    let readme = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/README.md"),
+    )
+    .unwrap();
+    let blocks: Vec<&str> = readme
+        .split("```toml\n")
+        .skip(1)
+        .map(|b| b.split("```").next().unwrap())
+        .collect();
+    assert_eq!(blocks.len(), 2, "two examples");
+    let robots: Vec<Robot> = blocks
+        .iter()
+        .enumerate()
+        .map(|(i, b)| Robot::parse(b, &format!("README example {}", i + 1)).unwrap())
+        .collect();
+    assert_eq!(robots[0].convention, DhConvention::Standard);
+    assert!(robots[0].joints.iter().all(|j| j.kind == JointType::Revolute));
+    assert_eq!(robots[1].convention, DhConvention::Modified);
+    assert_eq!(robots[1].joints[0].kind, JointType::Prismatic);
+    assert_eq!(robots[1].joints[1].kind, JointType::Revolute);
+    assert_eq!(robots[1].joints[0].limits, Some((0.0, 0.5)));
+    assert_eq!(robots[1].joints[0].coulomb, [1.0, -1.0]);
+    assert_eq!(robots[1].joints[1].gear, 50.0);
+    assert_eq!(robots[1].tool.unwrap().xyz, [0.3, 0.0, 0.0]);
+    // the end effector of the slide-and-wrist example: height d = q1 + 0.2, reach 0.3 m along
+    // the wrist's x (the tool), as the README describes
+    let t = robots[1].fkine_all(&[0.1, std::f64::consts::FRAC_PI_2]);
+    let e = t.last().unwrap();
+    assert!(
+        (e[(0, 3)]).abs() < 1e-12 && (e[(1, 3)] - 0.3).abs() < 1e-12,
+        "{e}"
+    );
+    assert!((e[(2, 3)] - 0.3).abs() < 1e-12, "{e}");
+}

@@ -20,7 +20,10 @@ fn double_star_gets_the_power_hint() {
     }
     // on a later line too
     let e = parse("x +\n y**3").unwrap_err().to_string();
-    assert!(e.contains("line 2, column 4") && e.contains("use ^ for powers"), "{e}");
+    assert!(
+        e.contains("line 2, column 4") && e.contains("use ^ for powers"),
+        "{e}"
+    );
     // a `*` that does not follow another `*` directly is a plain error, not a power
     let e = parse("c * *x").unwrap_err().to_string();
     assert!(!e.contains("use ^"), "{e}");
