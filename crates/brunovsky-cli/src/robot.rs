@@ -221,7 +221,8 @@ pub fn run(o: &RobotOpts<'_>) -> Result<String> {
         other => Err(CliError::arg(
             "--format",
             format!(
-                "`robot` prints text or json here (csv only for an --elastic --simulate run); not {}",
+                "`robot` prints {} here (csv only for an --elastic --simulate run); not {}",
+                crate::util::names(&[Format::Text, Format::Json]),
                 other.name()
             ),
         )),

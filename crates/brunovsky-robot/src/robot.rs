@@ -201,6 +201,15 @@ pub fn snapped_cos_sin(angle: f64) -> (f64, f64) {
 }
 
 impl Robot {
+    /// The DH convention of a robot read from a DH table (`None` for a URDF robot). Replaces the
+    /// former public field `convention`, which is now part of [`Robot::geometry`].
+    pub fn convention(&self) -> Option<DhConvention> {
+        match self.geometry {
+            Geometry::Dh(c) => Some(c),
+            Geometry::Urdf => None,
+        }
+    }
+
     /// Number of joints $n$.
     pub fn dof(&self) -> usize {
         self.joints.len()

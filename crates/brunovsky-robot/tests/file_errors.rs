@@ -202,9 +202,9 @@ fn readme_examples_parse() {
         .enumerate()
         .map(|(i, b)| Robot::parse(b, &format!("README example {}", i + 1)).unwrap())
         .collect();
-    assert_eq!(robots[0].convention, DhConvention::Standard);
+    assert_eq!(robots[0].convention(), Some(DhConvention::Standard));
     assert!(robots[0].joints.iter().all(|j| j.kind == JointType::Revolute));
-    assert_eq!(robots[1].convention, DhConvention::Modified);
+    assert_eq!(robots[1].convention(), Some(DhConvention::Modified));
     assert_eq!(robots[1].joints[0].kind, JointType::Prismatic);
     assert_eq!(robots[1].joints[1].kind, JointType::Revolute);
     assert_eq!(robots[1].joints[0].limits, Some((0.0, 0.5)));
