@@ -117,8 +117,8 @@ pub enum SystemFileProblem {
     },
     /// An expression string does not parse.
     Expression {
-        /// The offending token as the expression parser describes it, quoted: `` `*` ``,
-        /// ``name `x1` ``, ``number `2` ``, `end of input`.
+        /// The offending token: an operator as written (`^`), or the parser's description of
+        /// it with the name quoted (``name `x1` ``, ``number `2` ``, `end of input`).
         token: String,
         /// What the expression grammar expected there.
         expected: String,
@@ -215,7 +215,11 @@ impl fmt::Display for SystemFileProblem {
         match self {
             Self::Toml { message } => write!(f, "{}", message.trim_end()),
             Self::Expression { token, expected } => {
-                write!(f, "expression error at {token}: expected {expected}")
+                if token.contains('`') || token == "end of input" {
+                    write!(f, "expression error at {token}: expected {expected}")
+                } else {
+                    write!(f, "expression error at `{token}`: expected {expected}")
+                }
             }
             Self::InvalidExpression { expression, message } => {
                 write!(f, "invalid expression \"{expression}\": {message}")

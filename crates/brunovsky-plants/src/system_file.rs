@@ -482,10 +482,17 @@ impl Cx<'_> {
                 column,
                 token,
                 expected,
-            } => self.err(
-                self.offset_in(s, line, column),
-                SystemFileProblem::Expression { token, expected },
-            ),
+            } => {
+                // `^` -> ^; a description (name `x1`, end of input) stays as it is
+                let token = match token.strip_prefix('`').and_then(|t| t.strip_suffix('`')) {
+                    Some(t) if !t.contains('`') => t.to_string(),
+                    _ => token,
+                };
+                self.err(
+                    self.offset_in(s, line, column),
+                    SystemFileProblem::Expression { token, expected },
+                )
+            }
             SymError::UnknownFunction { name, line, column } => self.err(
                 self.offset_in(s, line, column),
                 SystemFileProblem::UnknownFunction { name },
