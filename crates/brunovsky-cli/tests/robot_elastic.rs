@@ -130,7 +130,7 @@ fn one_stiffness_broadcasts_to_every_joint() {
         "--elastic",
         "400",
         "--x",
-        &vec!["0.1"; 24].join(","),
+        &["0.1"; 24].join(","),
     ]);
     assert!(
         t.contains("numeric (Taylor-mode RNEA)") && t.contains("verdict (structure)"),
@@ -198,7 +198,7 @@ fn flexible_system_beyond_two_joints_points_to_elastic() {
 
 #[test]
 fn bad_elastic_input_exits_2_with_one_line() {
-    let x12 = vec!["0"; 12].join(",");
+    let x12 = ["0"; 12].join(",");
     fails_naming(
         &[
             "robot",

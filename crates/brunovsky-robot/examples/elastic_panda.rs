@@ -46,7 +46,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         arm.control(&x0, &v, &mut ws, &mut u)?;
     }
     println!(
-        "u(x0, v) = {u:.4?}  ({:.2} us per call, unoptimized timing; see benches/elastic.rs)",
+        "u(x0, v) = {u:.4?}  ({:.2} us per call in this loop; the criterion bench is benches/elastic.rs)",
         t0.elapsed().as_secs_f64() / calls as f64 * 1e6
     );
     let q4 = &lin.a * nalgebra::DVector::from_column_slice(&u) + &lin.b;
@@ -85,7 +85,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         println!("{:5.1}  {eq:12.3e}  {um:8.3}", run.t[k]);
     }
     println!(
-        "max |T(x) - z_linear| = {:.3e} ({:.3e} of the initial error)",
+        "max |T(x) - z_linear| = {:.3e} ({:.3e} of the error signal's size)",
         run.deviation, run.relative_deviation
     );
     Ok(())

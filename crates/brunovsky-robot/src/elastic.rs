@@ -53,6 +53,9 @@
 //!   and its application to control", IEEE/RSJ IROS 2015, 5526–5532.
 //! - A. Griewank, A. Walther, *Evaluating Derivatives*, 2nd ed., SIAM 2008, ch. 13.
 
+// index loops mirror the matrix formulas
+#![allow(clippy::needless_range_loop)]
+
 use brunovsky_ode::{DormandPrince45, Integrator, Stats};
 use brunovsky_sym::Taylor;
 use nalgebra::{Complex, DMatrix, DVector, Matrix3, Matrix4, Vector3, Vector4};
@@ -903,7 +906,7 @@ pub fn simulate_closed_loop(
                v: &mut [f64],
                u: &mut [f64]|
      -> Result<(), RobotError> {
-        arm.control(x, &vec_zero(v), ws, u)?;
+        arm.control(x, vec_zero(v), ws, u)?;
         for i in 0..n {
             let d = reference.derivatives(t, i);
             let e = [x[i] - d[0], x[n + i] - d[1], ws.qdd[i] - d[2], ws.q3[i] - d[3]];
@@ -949,7 +952,7 @@ pub fn simulate_closed_loop(
         linear_error: Vec::with_capacity(sol.t.len()),
         deviation: 0.0,
         relative_deviation: 0.0,
-        stats: sol.stats.clone(),
+        stats: sol.stats,
         method: METHOD_NUMERIC,
     };
     let acl = gains.closed_loop_matrix();

@@ -7,7 +7,8 @@
 //! brunovsky-sym's DAG ([`SymbolicModel`]), compiled to numeric programs ([`CompiledModel`]); an
 //! independent numeric recursive Newton–Euler algorithm ([`rnea()`]); damped-least-squares inverse
 //! kinematics ([`ik`]); the $n$-link flexible-joint arm as a control-affine system file
-//! ([`flexible`]); and joint-space controllers ([`control`]).
+//! ([`flexible`]); elastic-joint arms of any size with their feedback-linearizing law evaluated
+//! by Taylor-mode Newton–Euler passes ([`elastic`]); and joint-space controllers ([`control`]).
 //!
 //! ```
 //! use brunovsky_robot::{Model, Robot};

@@ -384,14 +384,13 @@ fn third_and_fourth_derivatives_match_finite_differences_along_the_flow() {
             let mut f = vec![0.0; 4 * n];
             arm.state_derivative(&x, &u, &mut ws, &mut f).unwrap();
             let lin = arm.linearization(&x).unwrap();
-            let block = |r: usize| -> Box<dyn Fn(&[f64]) -> Vec<f64> + '_> {
-                Box::new(move |y: &[f64]| arm.linearization(y).unwrap().t[r * n..(r + 1) * n].to_vec())
-            };
-            let (d3, e3) = fd(&*block(2), &x, &f, 1e-3);
+            let qdd = |y: &[f64]| arm.linearization(y).unwrap().t[2 * n..3 * n].to_vec();
+            let q3 = |y: &[f64]| arm.linearization(y).unwrap().t[3 * n..].to_vec();
+            let (d3, e3) = fd(&qdd, &x, &f, 1e-3);
             let q4: Vec<f64> = (0..n)
                 .map(|i| (0..n).map(|j| lin.a[(i, j)] * u[j]).sum::<f64>() + lin.b[i])
                 .collect();
-            let (d4, e4) = fd(&*block(3), &x, &f, 1e-3);
+            let (d4, e4) = fd(&q3, &x, &f, 1e-3);
             for i in 0..n {
                 let got3 = lin.t[3 * n + i];
                 assert!(

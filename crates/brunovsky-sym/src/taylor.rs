@@ -47,6 +47,9 @@
 //!   arithmetic and the recurrences of the table).
 //! - R. E. Moore, *Methods and Applications of Interval Analysis*, SIAM 1979, ch. 11.
 
+// the recurrences index the coefficient arrays as the formulas do
+#![allow(clippy::needless_range_loop)]
+
 use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
 
 use crate::Scalar;
