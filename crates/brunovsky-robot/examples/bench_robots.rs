@@ -105,14 +105,14 @@ fn main() {
         let mut model_text = String::new();
         for b in &robot.chain(false).bodies {
             let (m, c, ic) = b.inertia.parts();
-            let mut v = vec![if b.kind == brunovsky_robot::JointType::Revolute { 0.0 } else { 1.0 }];
-            v.extend(b.axis);
+            let kind = if b.kind == brunovsky_robot::JointType::Revolute { 0 } else { 1 };
+            let mut v = b.axis.to_vec();
             v.extend(b.placement.r.iter().flatten());
             v.extend(b.placement.p);
             v.push(m);
             v.extend(c);
             v.extend([ic[0][0], ic[0][1], ic[0][2], ic[1][1], ic[1][2], ic[2][2]]);
-            model_text += &(line(&v) + "\n");
+            model_text += &format!("{kind} {}\n", line(&v));
         }
         std::fs::write(dir.join(format!("{file}.model")), model_text).unwrap();
         specs.push(json!({

@@ -6,8 +6,9 @@
 //!   then $J$ row-major);
 //! - the analytic Jacobian $q \mapsto J_a$;
 //! - the link frames $q \mapsto (T_1, \dots, T_n)$;
-//! - dynamics $(q, \dot q) \mapsto (M, C, G)$ ($2n^2 + n$ outputs), and each of the three on its
-//!   own: $q \mapsto M$, $(q, \dot q) \mapsto C$, $q \mapsto G$;
+//! - dynamics $(q, \dot q) \mapsto (M, C, G)$ ($2n^2 + n$ outputs, from the one base-frame pass of
+//!   [`crate::spatial::mass_coriolis_gravity`]), and each of the three on its own:
+//!   $q \mapsto M$ (CRBA), $(q, \dot q) \mapsto C$, $q \mapsto G$ (RNEA);
 //! - inverse dynamics $(q, \dot q, \ddot q) \mapsto \tau$ (the symbolic RNEA);
 //! - forward dynamics $(q, \dot q, \tau) \mapsto \ddot q$ (the symbolic articulated-body
 //!   algorithm).
@@ -91,9 +92,10 @@ impl CompiledModel {
         kin.extend(model.jacobian.iter().flatten().cloned());
         let ana: Vec<Expr> = model.analytic_jacobian.iter().flatten().cloned().collect();
         let frames: Vec<Expr> = model.frames.iter().flat_map(|f| f.entries()).collect();
-        let mut dynamics: Vec<Expr> = model.mass_matrix.iter().flatten().cloned().collect();
+        // M, C, G together from the one base-frame pass (shared kinematics and composites)
+        let mut dynamics: Vec<Expr> = model.joint_dynamics.0.iter().flatten().cloned().collect();
         dynamics.extend(model.coriolis.iter().flatten().cloned());
-        dynamics.extend(model.gravity.iter().cloned());
+        dynamics.extend(model.joint_dynamics.1.iter().cloned());
         let mass: Vec<Expr> = model.mass_matrix.iter().flatten().cloned().collect();
         let coriolis: Vec<Expr> = model.coriolis.iter().flatten().cloned().collect();
         let out = CompiledModel {

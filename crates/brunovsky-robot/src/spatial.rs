@@ -628,6 +628,37 @@ impl<S: Scalar> BPieces<S> {
 /// If `q` or `qd` does not have `chain.dof()` entries.
 #[track_caller]
 pub fn coriolis<S: Scalar>(chain: &Chain, q: &[S], qd: &[S]) -> Vec<Vec<S>> {
+    world_pass(chain, q, qd, None).1
+}
+
+/// $M(q)$, $C(q, \dot q)$ and $G(q)$ (gravity `gravity` in the base frame) from one base-frame
+/// pass: the composite inertias $I^C_k$ of the Coriolis recursion give
+/// $M_{ik} = S_i^T I^C_k S_k$ ($i \le k$, armature on the diagonal) and
+/// $G_k = S_k^T I^C_k a_g = a_g \cdot (I^C_k S_k)$ with $a_g = (-g, 0)$, so the three share
+/// their kinematics and composites. Equal to [`crba`], [`coriolis`] and [`rnea`]$(q, 0, 0)$.
+///
+/// # Panics
+/// If `q` or `qd` does not have `chain.dof()` entries.
+#[track_caller]
+#[allow(clippy::type_complexity)]
+pub fn mass_coriolis_gravity<S: Scalar>(
+    chain: &Chain,
+    q: &[S],
+    qd: &[S],
+    gravity: [f64; 3],
+) -> (Vec<Vec<S>>, Vec<Vec<S>>, Vec<S>) {
+    let (mg, c) = world_pass(chain, q, qd, Some(gravity));
+    let (m, g) = mg.expect("world_pass with gravity returns M and G");
+    (m, c, g)
+}
+
+#[allow(clippy::type_complexity)]
+fn world_pass<S: Scalar>(
+    chain: &Chain,
+    q: &[S],
+    qd: &[S],
+    gravity: Option<[f64; 3]>,
+) -> (Option<(Vec<Vec<S>>, Vec<S>)>, Vec<Vec<S>>) {
     chain.check("q", q);
     chain.check("qd", qd);
     let n = chain.dof();
@@ -652,6 +683,8 @@ pub fn coriolis<S: Scalar>(chain: &Chain, q: &[S], qd: &[S]) -> Vec<Vec<S>> {
         bc[i] = bc[i].add(&bc[i + 1]);
     }
     let mut cm: Vec<Vec<S>> = vec![vec![z(); n]; n];
+    let mut mm: Vec<Vec<S>> = vec![vec![z(); n]; n];
+    let mut gv: Vec<S> = vec![z(); n];
     for kk in 0..n {
         // column kk, rows i <= kk: S_i . (IC_k dS_k + BC_k S_k)
         let f = add6(&ic[kk].apply(&ds0[kk]), &bc[kk].apply(&s0[kk]));
@@ -664,8 +697,19 @@ pub fn coriolis<S: Scalar>(chain: &Chain, q: &[S], qd: &[S]) -> Vec<Vec<S>> {
         for j in 0..kk {
             cm[kk][j] = dot6(&p, &ds0[j]) + dot6(&qv, &s0[j]);
         }
+        if let Some(g) = gravity {
+            for i in 0..=kk {
+                let mut e = dot6(&s0[i], &p);
+                if i == kk && chain.bodies[kk].armature != 0.0 {
+                    e = e + k::<S>(chain.bodies[kk].armature);
+                }
+                mm[i][kk] = e.clone();
+                mm[kk][i] = e;
+            }
+            gv[kk] = -(k::<S>(g[0]) * &p[0] + k::<S>(g[1]) * &p[1] + k::<S>(g[2]) * &p[2]);
+        }
     }
-    cm
+    (gravity.map(|_| (mm, gv)), cm)
 }
 
 /// Forward dynamics by the articulated-body algorithm: $\ddot q = M^{-1}(\tau - C\dot q - G)$
@@ -711,15 +755,19 @@ pub fn aba<S: Scalar>(chain: &Chain, q: &[S], qd: &[S], tau: &[S], gravity: [f64
             let mut iam: M6<S> = ia[i].clone();
             let ud: V6<S> = scale6(&dinv, &ui);
             for r in 0..6 {
-                for c in 0..6 {
-                    iam[r][c] = iam[r][c].clone() - ud[r].clone() * &ui[c];
+                for c in r..6 {
+                    let e = iam[r][c].clone() - ud[r].clone() * &ui[c];
+                    iam[r][c] = e.clone();
+                    iam[c][r] = e;
                 }
             }
             let pnew = add6(&add6(&pa[i], &mv6(&iam, &cbias[i])), &scale6(&uu, &ud));
             let moved = inertia_to_parent(&xs[i], &iam);
             for r in 0..6 {
-                for c in 0..6 {
-                    ia[i - 1][r][c] = ia[i - 1][r][c].clone() + &moved[r][c];
+                for c in r..6 {
+                    let e = ia[i - 1][r][c].clone() + &moved[r][c];
+                    ia[i - 1][r][c] = e.clone();
+                    ia[i - 1][c][r] = e;
                 }
             }
             pa[i - 1] = add6(&pa[i - 1], &act_force(&xs[i], &pnew));
@@ -739,15 +787,58 @@ pub fn aba<S: Scalar>(chain: &Chain, q: &[S], qd: &[S], tau: &[S], gravity: [f64
     qdd
 }
 
-/// A 6x6 inertia-like matrix in $b$ expressed in $a$: ${}^aX_b^*\, I\, {}^aX_b^{-1}$.
+fn block<S: Scalar>(m: &M6<S>, r0: usize, c0: usize) -> M3<S> {
+    std::array::from_fn(|i| std::array::from_fn(|j| m[r0 + i][c0 + j].clone()))
+}
+
+/// $R A R^T$ for a symmetric $A$, given $R A$: the upper triangle computed, the lower mirrored.
+fn sym_rart<S: Scalar>(ra: &M3<S>, r: &M3<S>) -> M3<S> {
+    let mut out: M3<S> = std::array::from_fn(|_| std::array::from_fn(|_| z()));
+    for i in 0..3 {
+        for j in i..3 {
+            let e = dot3(&ra[i], &r[j]);
+            out[i][j] = e.clone();
+            out[j][i] = e;
+        }
+    }
+    out
+}
+
+fn skew<S: Scalar>(p: &V3<S>) -> M3<S> {
+    [
+        [z(), -p[2].clone(), p[1].clone()],
+        [p[2].clone(), z(), -p[0].clone()],
+        [-p[1].clone(), p[0].clone(), z()],
+    ]
+}
+
+/// A symmetric 6x6 inertia-like matrix $\begin{pmatrix} A & B \\ B^T & D \end{pmatrix}$ in $b$
+/// expressed in $a$: ${}^aX_b^*\, I\, {}^aX_b^{-1}$ by blocks: with $A' = R A R^T$,
+/// $B' = R B R^T$, $D' = R D R^T$ and $P = [p]_\times$, the result is
+/// $\begin{pmatrix} A' & B' - A'P \\ \cdot & D' + P B' + (P B')^T - P A' P \end{pmatrix}$.
 fn inertia_to_parent<S: Scalar>(x: &Placement<S>, im: &M6<S>) -> M6<S> {
+    let r = &x.r;
+    let a1 = sym_rart(&mm3(r, &block(im, 0, 0)), r);
+    let b1 = mm3(&mm3(r, &block(im, 0, 3)), &transpose3(r));
+    let d1 = sym_rart(&mm3(r, &block(im, 3, 3)), r);
+    let pm = skew(&x.p);
+    let ap = mm3(&a1, &pm);
+    let pb = mm3(&pm, &b1);
     let mut out: M6<S> = std::array::from_fn(|_| std::array::from_fn(|_| z()));
-    for c in 0..6 {
-        let mut e = zero6::<S>();
-        e[c] = S::one();
-        let col = act_force(x, &mv6(im, &inv_motion(x, &e)));
-        for r in 0..6 {
-            out[r][c] = col[r].clone();
+    for i in 0..3 {
+        for j in 0..3 {
+            let e = b1[i][j].clone() - &ap[i][j];
+            out[i][3 + j] = e.clone();
+            out[3 + j][i] = e;
+        }
+        for j in i..3 {
+            out[i][j] = a1[i][j].clone();
+            out[j][i] = a1[i][j].clone();
+            // (P A' P)_ij = P_i . (A' P)_:j
+            let pap = pm[i][0].clone() * &ap[0][j] + pm[i][1].clone() * &ap[1][j] + pm[i][2].clone() * &ap[2][j];
+            let e = d1[i][j].clone() + &pb[i][j] + &pb[j][i] - pap;
+            out[3 + i][3 + j] = e.clone();
+            out[3 + j][3 + i] = e;
         }
     }
     out

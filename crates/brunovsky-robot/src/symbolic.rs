@@ -119,6 +119,11 @@ pub struct SymbolicModel {
     pub coriolis: Vec<Vec<Expr>>,
     /// Gravity torques $G(q)$.
     pub gravity: Vec<Expr>,
+    /// $M$ and $G$ from the base-frame pass that also gives $C$
+    /// ([`spatial::mass_coriolis_gravity`]): the same matrices as `mass_matrix` and `gravity`
+    /// (by another recursion), sharing their nodes with `coriolis`; what the compiled
+    /// $(M, C, G)$ program evaluates.
+    pub joint_dynamics: (Vec<Vec<Expr>>, Vec<Expr>),
     /// Inverse dynamics $\tau = M\ddot q + C\dot q + G$ by symbolic RNEA (no friction).
     pub tau: Vec<Expr>,
     /// The joint torques $\tau_1..\tau_n$, inputs of [`SymbolicModel::forward`].
@@ -224,9 +229,9 @@ impl SymbolicModel {
 
         // ---- dynamics on the chain: CRBA, the Coriolis recursion, RNEA, ABA ----
         let mass_matrix = spatial::crba(&chain, &qe);
-        let coriolis = spatial::coriolis(&chain, &qe, &qde);
         let zeros = vec![zero(); n];
         let gravity = spatial::rnea(&chain, &qe, &zeros, &zeros, robot.gravity);
+        let (m_joint, coriolis, g_joint) = spatial::mass_coriolis_gravity(&chain, &qe, &qde, robot.gravity);
         let tau = spatial::rnea(&chain, &qe, &qde, &qdde, robot.gravity);
         let forward = spatial::aba(&chain, &qe, &qde, &taue, robot.gravity);
         Ok(SymbolicModel {
@@ -242,6 +247,7 @@ impl SymbolicModel {
             gravity,
             tau,
             tau_in: tau_sym,
+            joint_dynamics: (m_joint, g_joint),
             forward,
         })
     }

@@ -138,6 +138,34 @@ fn forward_dynamics_inverts_inverse_dynamics() {
     }
 }
 
+/// The separate `M` (CRBA), `C` and `G` (RNEA) programs equal the combined `(M, C, G)` program
+/// (one base-frame pass): two recursions for M and G, so agreement to rounding (`1e-12` of the
+/// entries' scale) checks both.
+#[test]
+fn separate_m_c_g_programs_equal_the_combined_one() {
+    for name in ROBOTS {
+        let model = load(name);
+        let n = model.dof();
+        let mut rng = Rng(31);
+        let mut ws = model.compiled.workspace();
+        let (mut m, mut c, mut g) = (DMatrix::zeros(n, n), DMatrix::zeros(n, n), vec![0.0; n]);
+        for _ in 0..5 {
+            let q = rng.vec(n, -3.0, 3.0);
+            let qd = rng.vec(n, -2.0, 2.0);
+            let e = model.evaluate(&q, &qd);
+            model.compiled.mass_matrix(&mut ws, &q, &mut m);
+            model.compiled.coriolis(&mut ws, &q, &qd, &mut c);
+            model.compiled.gravity(&mut ws, &q, &mut g);
+            let scale = 1.0 + max_abs(e.m.iter().copied()) + max_abs(e.g.iter().copied());
+            let tol = 1e-12 * scale * (1.0 + max_abs(qd.iter().copied())).powi(2);
+            let dm = max_abs((&m - &e.m).iter().copied());
+            let dc = max_abs((&c - &e.c).iter().copied());
+            let dg = max_abs(g.iter().zip(e.g.iter()).map(|(a, b)| a - b));
+            assert!(dm < tol && dc < tol && dg < tol, "{name}: M {dm:e}, C {dc:e}, G {dg:e} (tol {tol:e})");
+        }
+    }
+}
+
 #[test]
 fn mass_matrix_is_symmetric_positive_definite_and_mdot_minus_2c_is_skew() {
     for name in ROBOTS {
