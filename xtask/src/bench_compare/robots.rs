@@ -1,4 +1,8 @@
-//! `cargo xtask bench-compare --robots [--quick] [--skip-cpp] [--skip-python] [--out FILE]`
+//! `cargo xtask bench-compare --robots [--quick] [--rounds N] [--skip-cpp] [--skip-python] [--out FILE]`
+//!
+//! With `--rounds N` (default 3) the Rust and C++ timings alternate N times and each kernel keeps
+//! its best time over the rounds (these machines are noisy: two cores, other builds running; the
+//! best time is the one least disturbed).
 //!
 //! Our compiled rigid-body kernels beside Pinocchio's on the same models and the same 64 seeded
 //! states: the Puma 560 and the Panda of `robots/*.toml` (given to Pinocchio as the URDF that
@@ -34,7 +38,8 @@ use std::process::{Command, Stdio};
 
 use super::{bootstrap_python, cpu_model, load_average};
 
-const USAGE: &str = "usage: cargo xtask bench-compare --robots [--quick] [--skip-cpp] [--skip-python] [--out FILE]";
+const USAGE: &str =
+    "usage: cargo xtask bench-compare --robots [--quick] [--rounds N] [--skip-cpp] [--skip-python] [--out FILE]";
 
 const ROBOTS: [&str; 4] = ["puma560.toml", "panda.toml", "ur5.urdf", "panda.urdf"];
 
@@ -50,6 +55,7 @@ const KERNELS: [(&str, &str, Option<f64>); 6] = [
 
 struct Options {
     quick: bool,
+    rounds: usize,
     skip_cpp: bool,
     skip_python: bool,
     out: Option<PathBuf>,
@@ -58,6 +64,7 @@ struct Options {
 fn parse_args(args: &[String]) -> Result<Options> {
     let mut o = Options {
         quick: false,
+        rounds: 3,
         skip_cpp: false,
         skip_python: false,
         out: None,
@@ -67,6 +74,14 @@ fn parse_args(args: &[String]) -> Result<Options> {
         match a.as_str() {
             "--robots" => {}
             "--quick" => o.quick = true,
+            "--rounds" => {
+                let v = it.next().ok_or_else(|| anyhow!("--rounds needs a positive integer"))?;
+                o.rounds = v
+                    .parse()
+                    .ok()
+                    .filter(|&n: &usize| n > 0)
+                    .ok_or_else(|| anyhow!("--rounds {v}: expected a positive integer"))?;
+            }
             "--skip-cpp" => o.skip_cpp = true,
             "--skip-python" => o.skip_python = true,
             "--out" => o.out = Some(PathBuf::from(it.next().ok_or_else(|| anyhow!("--out needs a file path"))?)),
@@ -94,6 +109,14 @@ fn json_lines(cmd: &mut Command) -> Result<Vec<Value>> {
         .filter(|l| l.trim_start().starts_with('{'))
         .map(|l| serde_json::from_str(l).with_context(|| format!("{shown}: {l}")))
         .collect()
+}
+
+/// Keeps the smaller time of each (robot, kernel).
+fn keep_best(best: &mut Times, new: Times) {
+    for (k, v) in new {
+        let e = best.entry(k).or_insert(f64::INFINITY);
+        *e = e.min(v);
+    }
 }
 
 fn times_of(rows: &[Value]) -> Times {
@@ -177,13 +200,16 @@ pub fn run(root: &Path, args: &[String]) -> Result<()> {
         bail!("cargo build --release --example bench_robots failed ({status})");
     }
     let target = std::env::var_os("CARGO_TARGET_DIR").map_or(root.join("target"), PathBuf::from);
-    let mut ours_cmd = Command::new(target.join("release/examples/bench_robots"));
-    ours_cmd.arg(&dir);
-    if opts.quick {
-        ours_cmd.arg("--quick");
-    }
-    let ours_rows = json_lines(&mut ours_cmd)?;
-    let ours = times_of(&ours_rows);
+    let run_ours = || -> Result<Vec<Value>> {
+        let mut cmd = Command::new(target.join("release/examples/bench_robots"));
+        cmd.arg(&dir);
+        if opts.quick {
+            cmd.arg("--quick");
+        }
+        json_lines(&mut cmd)
+    };
+    let ours_rows = run_ours()?;
+    let mut ours = times_of(&ours_rows);
 
     let python = if opts.skip_python && opts.skip_cpp {
         None
@@ -219,24 +245,32 @@ pub fn run(root: &Path, args: &[String]) -> Result<()> {
     }
     let mut cpp_times = Times::new();
     let mut cpp_note = String::new();
-    if let (Some(py), false) = (&python, opts.skip_cpp) {
-        match cmeel_prefix(py).and_then(|p| build_cpp(root, &p)) {
-            Ok(exe) => {
-                for r in ROBOTS {
-                    let (rounds, round_s) = if opts.quick { ("3", "0.005") } else { ("7", "0.02") };
-                    let rows = json_lines(
-                        Command::new(&exe)
-                            .arg(r)
-                            .arg(dir.join(format!("{r}.model")))
-                            .arg(dir.join(format!("{r}.states")))
-                            .args([rounds, round_s]),
-                    )?;
-                    cpp_times.extend(times_of(&rows));
-                }
-            }
+    let cpp_exe = match (&python, opts.skip_cpp) {
+        (Some(py), false) => match cmeel_prefix(py).and_then(|p| build_cpp(root, &p)) {
+            Ok(exe) => Some(exe),
             Err(e) => {
                 cpp_note = format!("C++ comparison not run: {e:#}");
                 eprintln!("bench-compare: {cpp_note}");
+                None
+            }
+        },
+        _ => None,
+    };
+    for round in 0..opts.rounds {
+        if round > 0 {
+            keep_best(&mut ours, times_of(&run_ours()?));
+        }
+        if let Some(exe) = &cpp_exe {
+            for r in ROBOTS {
+                let (rounds, round_s) = if opts.quick { ("3", "0.005") } else { ("7", "0.02") };
+                let rows = json_lines(
+                    Command::new(exe)
+                        .arg(r)
+                        .arg(dir.join(format!("{r}.model")))
+                        .arg(dir.join(format!("{r}.states")))
+                        .args([rounds, round_s]),
+                )?;
+                keep_best(&mut cpp_times, times_of(&rows));
             }
         }
     }
@@ -245,9 +279,10 @@ pub fn run(root: &Path, args: &[String]) -> Result<()> {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "ours (compiled, from Rust) / Pinocchio {} (C++ -O3 -march=native; and from Python, which adds the binding's call overhead), 64 seeded states, best of {} rounds",
+        "ours (compiled, from Rust) / Pinocchio {} (C++ -O3 -march=native; and from Python, which adds the binding's call overhead), 64 seeded states, best of {} loops x {} alternating rounds",
         pin_version.as_str().unwrap_or("?"),
-        if opts.quick { 3 } else { 7 }
+        if opts.quick { 3 } else { 7 },
+        opts.rounds
     );
     let _ = writeln!(
         s,
@@ -316,6 +351,7 @@ pub fn run(root: &Path, args: &[String]) -> Result<()> {
         "cpu": cpu_model(),
         "load_average": load_average(),
         "quick": opts.quick,
+        "rounds": opts.rounds,
         "results": results,
         "ours_raw": ours_rows,
         "python_call_s": py_call,
