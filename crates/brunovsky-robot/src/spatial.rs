@@ -46,6 +46,7 @@
 
 use brunovsky_sym::Scalar;
 
+
 use crate::robot::JointType;
 
 /// A 3-vector.
@@ -130,15 +131,6 @@ fn zero6<S: Scalar>() -> V6<S> {
 }
 fn mv6<S: Scalar>(m: &M6<S>, v: &V6<S>) -> V6<S> {
     std::array::from_fn(|i| dot6(&m[i], v))
-}
-fn mtv6<S: Scalar>(m: &M6<S>, v: &V6<S>) -> V6<S> {
-    std::array::from_fn(|j| {
-        let mut s = m[0][j].clone() * &v[0];
-        for i in 1..6 {
-            s = s + m[i][j].clone() * &v[i];
-        }
-        s
-    })
 }
 
 /// A rigid transform ${}^aX_b = (R, p)$: $x_a = R x_b + p$ (see the module documentation).
@@ -325,6 +317,20 @@ impl<S: Scalar> Inertia6<S> {
             }
         }
         out
+    }
+}
+
+impl Inertia6<f64> {
+    /// Mass $m$, centre of mass $c = h/m$ ($0$ for a massless body) and the tensor about the
+    /// centre of mass $I_c = I_o + m[c]_\times^2$ (rows), in the same frame.
+    pub fn parts(&self) -> (f64, [f64; 3], [[f64; 3]; 3]) {
+        let m = self.m;
+        let c = if m > 0.0 { self.h.map(|h| h / m) } else { [0.0; 3] };
+        let cc = dot3(&c, &c);
+        let ic = std::array::from_fn(|a| {
+            std::array::from_fn(|b| self.io[a][b] - m * (if a == b { cc } else { 0.0 } - c[a] * c[b]))
+        });
+        (m, c, ic)
     }
 }
 
@@ -543,41 +549,75 @@ pub fn crba<S: Scalar>(chain: &Chain, q: &[S]) -> Vec<Vec<S>> {
     m
 }
 
-/// The matrix of $m \mapsto m\times^* \ldots$ pieces: $(v\times)$ as a 6x6 matrix.
-fn cross_matrix<S: Scalar>(v: &V6<S>) -> M6<S> {
-    let mut out: M6<S> = std::array::from_fn(|_| std::array::from_fn(|_| z()));
-    for c in 0..6 {
-        let mut e = zero6::<S>();
-        e[c] = S::one();
-        let col = cross_motion(v, &e);
-        for r in 0..6 {
-            out[r][c] = col[r].clone();
-        }
-    }
-    out
+/// The pieces of $B(I, v)$ of one body (or a sum of bodies) in the base frame:
+/// $B = \tfrac12\begin{pmatrix} 0 & -[a]_\times \\ [b]_\times & D - [n]_\times \end{pmatrix}$
+/// with $a = \dot h + f$, $b = \dot h - f$, $D = \dot I_o$ and $(f, n) = I v$, where
+/// $\dot h = m v_o + \omega\times h$ and
+/// $\dot I_o = [\omega]_\times I_o - I_o[\omega]_\times - [v_o]_\times[h]_\times - [h]_\times[v_o]_\times$
+/// are the rates of the body's inertia parameters ($\dot I = (v\times^*) I - I (v\times)$).
+/// Sums of bodies add the pieces, so the composite $B^C_k$ costs 15 additions per body.
+#[derive(Clone)]
+struct BPieces<S> {
+    a: V3<S>,
+    b: V3<S>,
+    d: M3<S>,
+    n: V3<S>,
 }
 
-/// $B(I, v) = \tfrac12\bigl((v\times^*) I - I (v\times) + (I v)\bar\times\bigr)$ with
-/// $(h\bar\times)\,m = m\times^* h$.
-fn coriolis_b<S: Scalar>(im: &M6<S>, v: &V6<S>) -> M6<S> {
-    let vx = cross_matrix(v);
-    let h = mv6(im, v);
-    let half = k::<S>(0.5);
-    let mut out: M6<S> = std::array::from_fn(|_| std::array::from_fn(|_| z()));
-    for c in 0..6 {
-        let mut e = zero6::<S>();
-        e[c] = S::one();
-        let hbar = cross_force(&e, &h);
-        for r in 0..6 {
-            // (v x*) = -(v x)^T
-            let mut s = z::<S>();
-            for t in 0..6 {
-                s = s - vx[t][r].clone() * &im[t][c] - im[r][t].clone() * &vx[t][c];
-            }
-            out[r][c] = half.clone() * &(s + &hbar[r]);
+impl<S: Scalar> BPieces<S> {
+    fn of(i: &Inertia6<S>, v: &V6<S>) -> BPieces<S> {
+        let (vo, w) = (lin(v), ang(v));
+        let hdot = add3(&scale3(&i.m, &vo), &cross3(&w, &i.h));
+        let iv = i.apply(v);
+        let (f, n) = (lin(&iv), ang(&iv));
+        // [w] Io - Io [w]: column j of [w] Io is w x Io_j; row i of Io [w] is -(w x Io_i)
+        let wio: M3<S> = {
+            let cols: [V3<S>; 3] = std::array::from_fn(|j| cross3(&w, &[i.io[0][j].clone(), i.io[1][j].clone(), i.io[2][j].clone()]));
+            std::array::from_fn(|r| std::array::from_fn(|c| cols[c][r].clone()))
+        };
+        // [v][h] + [h][v] = v h^T + h v^T - 2 (v.h) I
+        let vh = dot3(&vo, &i.h);
+        let d = std::array::from_fn(|r| {
+            std::array::from_fn(|c| {
+                // Io[w] = -( [w] Io )^T for symmetric Io
+                let mut e = wio[r][c].clone() + &wio[c][r] - vo[r].clone() * &i.h[c] - i.h[r].clone() * &vo[c];
+                if r == c {
+                    e = e + k::<S>(2.0) * &vh;
+                }
+                e
+            })
+        });
+        BPieces {
+            a: add3(&hdot, &f),
+            b: sub3(&hdot, &f),
+            d,
+            n,
         }
     }
-    out
+    fn add(&self, o: &BPieces<S>) -> BPieces<S> {
+        BPieces {
+            a: add3(&self.a, &o.a),
+            b: add3(&self.b, &o.b),
+            d: std::array::from_fn(|r| add3(&self.d[r], &o.d[r])),
+            n: add3(&self.n, &o.n),
+        }
+    }
+    /// $B S$.
+    fn apply(&self, s: &V6<S>) -> V6<S> {
+        let (sv, sw) = (lin(s), ang(s));
+        let half = k::<S>(0.5);
+        let l = cross3(&self.a, &sw).map(|x| -(half.clone() * &x));
+        let an = add3(&sub3(&cross3(&self.b, &sv), &cross3(&self.n, &sw)), &mul3(&self.d, &sw));
+        join(l, an.map(|x| half.clone() * &x))
+    }
+    /// $B^T S$, with $B^T = \tfrac12\begin{pmatrix} 0 & -[b]_\times \\ [a]_\times & D + [n]_\times \end{pmatrix}$.
+    fn apply_t(&self, s: &V6<S>) -> V6<S> {
+        let (sv, sw) = (lin(s), ang(s));
+        let half = k::<S>(0.5);
+        let l = cross3(&self.b, &sw).map(|x| -(half.clone() * &x));
+        let an = add3(&add3(&cross3(&self.a, &sv), &cross3(&self.n, &sw)), &mul3(&self.d, &sw));
+        join(l, an.map(|x| half.clone() * &x))
+    }
 }
 
 /// The Christoffel-consistent Coriolis matrix $C(q,\dot q)$ (row-major) in $O(n^2)$ (see the
@@ -588,15 +628,46 @@ fn coriolis_b<S: Scalar>(im: &M6<S>, v: &V6<S>) -> M6<S> {
 /// If `q` or `qd` does not have `chain.dof()` entries.
 #[track_caller]
 pub fn coriolis<S: Scalar>(chain: &Chain, q: &[S], qd: &[S]) -> Vec<Vec<S>> {
+    world_pass(chain, q, qd, None).1
+}
+
+/// $M(q)$, $C(q, \dot q)$ and $G(q)$ (gravity `gravity` in the base frame) from one base-frame
+/// pass: the composite inertias $I^C_k$ of the Coriolis recursion give
+/// $M_{ik} = S_i^T I^C_k S_k$ ($i \le k$, armature on the diagonal) and
+/// $G_k = S_k^T I^C_k a_g = a_g \cdot (I^C_k S_k)$ with $a_g = (-g, 0)$, so the three share
+/// their kinematics and composites. Equal to [`crba`], [`coriolis`] and [`rnea`]$(q, 0, 0)$.
+///
+/// # Panics
+/// If `q` or `qd` does not have `chain.dof()` entries.
+#[track_caller]
+#[allow(clippy::type_complexity)]
+pub fn mass_coriolis_gravity<S: Scalar>(
+    chain: &Chain,
+    q: &[S],
+    qd: &[S],
+    gravity: [f64; 3],
+) -> (Vec<Vec<S>>, Vec<Vec<S>>, Vec<S>) {
+    let (mg, c) = world_pass(chain, q, qd, Some(gravity));
+    let (m, g) = mg.expect("world_pass with gravity returns M and G");
+    (m, c, g)
+}
+
+#[allow(clippy::type_complexity)]
+fn world_pass<S: Scalar>(
+    chain: &Chain,
+    q: &[S],
+    qd: &[S],
+    gravity: Option<[f64; 3]>,
+) -> (Option<(Vec<Vec<S>>, Vec<S>)>, Vec<Vec<S>>) {
     chain.check("q", q);
     chain.check("qd", qd);
     let n = chain.dof();
     let oxs = forward_kinematics(chain, q);
-    // base-frame motion subspaces, velocities, dS = v x S, inertias and B
+    // base-frame motion subspaces, velocities, dS = v x S, composite inertias and B pieces
     let mut s0: Vec<V6<S>> = Vec::with_capacity(n);
     let mut ds0: Vec<V6<S>> = Vec::with_capacity(n);
-    let mut ic: Vec<M6<S>> = Vec::with_capacity(n);
-    let mut bc: Vec<M6<S>> = Vec::with_capacity(n);
+    let mut ic: Vec<Inertia6<S>> = Vec::with_capacity(n);
+    let mut bc: Vec<BPieces<S>> = Vec::with_capacity(n);
     let mut v = zero6::<S>();
     for i in 0..n {
         let si = act_motion(&oxs[i], &chain.subspace::<S>(i));
@@ -604,33 +675,41 @@ pub fn coriolis<S: Scalar>(chain: &Chain, q: &[S], qd: &[S]) -> Vec<Vec<S>> {
         ds0.push(cross_motion(&v, &si));
         s0.push(si);
         let inertia: Inertia6<S> = cast_inertia::<S>(&chain.bodies[i].inertia).to_parent(&oxs[i]);
-        let im = inertia.matrix();
-        bc.push(coriolis_b(&im, &v));
-        ic.push(im);
+        bc.push(BPieces::of(&inertia, &v));
+        ic.push(inertia);
     }
     for i in (0..n.saturating_sub(1)).rev() {
-        for r in 0..6 {
-            for c in 0..6 {
-                ic[i][r][c] = ic[i][r][c].clone() + &ic[i + 1][r][c];
-                bc[i][r][c] = bc[i][r][c].clone() + &bc[i + 1][r][c];
-            }
-        }
+        ic[i] = ic[i].add(&ic[i + 1]);
+        bc[i] = bc[i].add(&bc[i + 1]);
     }
     let mut cm: Vec<Vec<S>> = vec![vec![z(); n]; n];
+    let mut mm: Vec<Vec<S>> = vec![vec![z(); n]; n];
+    let mut gv: Vec<S> = vec![z(); n];
     for kk in 0..n {
         // column kk, rows i <= kk: S_i . (IC_k dS_k + BC_k S_k)
-        let f = add6(&mv6(&ic[kk], &ds0[kk]), &mv6(&bc[kk], &s0[kk]));
+        let f = add6(&ic[kk].apply(&ds0[kk]), &bc[kk].apply(&s0[kk]));
         for i in 0..=kk {
             cm[i][kk] = dot6(&s0[i], &f);
         }
         // row kk, columns j < kk: (IC_k S_k) . dS_j + (BC_k^T S_k) . S_j
-        let p = mv6(&ic[kk], &s0[kk]);
-        let qv = mtv6(&bc[kk], &s0[kk]);
+        let p = ic[kk].apply(&s0[kk]);
+        let qv = bc[kk].apply_t(&s0[kk]);
         for j in 0..kk {
             cm[kk][j] = dot6(&p, &ds0[j]) + dot6(&qv, &s0[j]);
         }
+        if let Some(g) = gravity {
+            for i in 0..=kk {
+                let mut e = dot6(&s0[i], &p);
+                if i == kk && chain.bodies[kk].armature != 0.0 {
+                    e = e + k::<S>(chain.bodies[kk].armature);
+                }
+                mm[i][kk] = e.clone();
+                mm[kk][i] = e;
+            }
+            gv[kk] = -(k::<S>(g[0]) * &p[0] + k::<S>(g[1]) * &p[1] + k::<S>(g[2]) * &p[2]);
+        }
     }
-    cm
+    (gravity.map(|_| (mm, gv)), cm)
 }
 
 /// Forward dynamics by the articulated-body algorithm: $\ddot q = M^{-1}(\tau - C\dot q - G)$
@@ -676,15 +755,19 @@ pub fn aba<S: Scalar>(chain: &Chain, q: &[S], qd: &[S], tau: &[S], gravity: [f64
             let mut iam: M6<S> = ia[i].clone();
             let ud: V6<S> = scale6(&dinv, &ui);
             for r in 0..6 {
-                for c in 0..6 {
-                    iam[r][c] = iam[r][c].clone() - ud[r].clone() * &ui[c];
+                for c in r..6 {
+                    let e = iam[r][c].clone() - ud[r].clone() * &ui[c];
+                    iam[r][c] = e.clone();
+                    iam[c][r] = e;
                 }
             }
             let pnew = add6(&add6(&pa[i], &mv6(&iam, &cbias[i])), &scale6(&uu, &ud));
             let moved = inertia_to_parent(&xs[i], &iam);
             for r in 0..6 {
-                for c in 0..6 {
-                    ia[i - 1][r][c] = ia[i - 1][r][c].clone() + &moved[r][c];
+                for c in r..6 {
+                    let e = ia[i - 1][r][c].clone() + &moved[r][c];
+                    ia[i - 1][r][c] = e.clone();
+                    ia[i - 1][c][r] = e;
                 }
             }
             pa[i - 1] = add6(&pa[i - 1], &act_force(&xs[i], &pnew));
@@ -704,15 +787,58 @@ pub fn aba<S: Scalar>(chain: &Chain, q: &[S], qd: &[S], tau: &[S], gravity: [f64
     qdd
 }
 
-/// A 6x6 inertia-like matrix in $b$ expressed in $a$: ${}^aX_b^*\, I\, {}^aX_b^{-1}$.
+fn block<S: Scalar>(m: &M6<S>, r0: usize, c0: usize) -> M3<S> {
+    std::array::from_fn(|i| std::array::from_fn(|j| m[r0 + i][c0 + j].clone()))
+}
+
+/// $R A R^T$ for a symmetric $A$, given $R A$: the upper triangle computed, the lower mirrored.
+fn sym_rart<S: Scalar>(ra: &M3<S>, r: &M3<S>) -> M3<S> {
+    let mut out: M3<S> = std::array::from_fn(|_| std::array::from_fn(|_| z()));
+    for i in 0..3 {
+        for j in i..3 {
+            let e = dot3(&ra[i], &r[j]);
+            out[i][j] = e.clone();
+            out[j][i] = e;
+        }
+    }
+    out
+}
+
+fn skew<S: Scalar>(p: &V3<S>) -> M3<S> {
+    [
+        [z(), -p[2].clone(), p[1].clone()],
+        [p[2].clone(), z(), -p[0].clone()],
+        [-p[1].clone(), p[0].clone(), z()],
+    ]
+}
+
+/// A symmetric 6x6 inertia-like matrix $\begin{pmatrix} A & B \\ B^T & D \end{pmatrix}$ in $b$
+/// expressed in $a$: ${}^aX_b^*\, I\, {}^aX_b^{-1}$ by blocks: with $A' = R A R^T$,
+/// $B' = R B R^T$, $D' = R D R^T$ and $P = [p]_\times$, the result is
+/// $\begin{pmatrix} A' & B' - A'P \\ \cdot & D' + P B' + (P B')^T - P A' P \end{pmatrix}$.
 fn inertia_to_parent<S: Scalar>(x: &Placement<S>, im: &M6<S>) -> M6<S> {
+    let r = &x.r;
+    let a1 = sym_rart(&mm3(r, &block(im, 0, 0)), r);
+    let b1 = mm3(&mm3(r, &block(im, 0, 3)), &transpose3(r));
+    let d1 = sym_rart(&mm3(r, &block(im, 3, 3)), r);
+    let pm = skew(&x.p);
+    let ap = mm3(&a1, &pm);
+    let pb = mm3(&pm, &b1);
     let mut out: M6<S> = std::array::from_fn(|_| std::array::from_fn(|_| z()));
-    for c in 0..6 {
-        let mut e = zero6::<S>();
-        e[c] = S::one();
-        let col = act_force(x, &mv6(im, &inv_motion(x, &e)));
-        for r in 0..6 {
-            out[r][c] = col[r].clone();
+    for i in 0..3 {
+        for j in 0..3 {
+            let e = b1[i][j].clone() - &ap[i][j];
+            out[i][3 + j] = e.clone();
+            out[3 + j][i] = e;
+        }
+        for j in i..3 {
+            out[i][j] = a1[i][j].clone();
+            out[j][i] = a1[i][j].clone();
+            // (P A' P)_ij = P_i . (A' P)_:j
+            let pap = pm[i][0].clone() * &ap[0][j] + pm[i][1].clone() * &ap[1][j] + pm[i][2].clone() * &ap[2][j];
+            let e = d1[i][j].clone() + &pb[i][j] + &pb[j][i] - pap;
+            out[3 + i][3 + j] = e.clone();
+            out[3 + j][3 + i] = e;
         }
     }
     out

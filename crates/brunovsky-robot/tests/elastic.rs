@@ -354,6 +354,10 @@ fn third_and_fourth_derivatives_match_finite_differences_along_the_flow() {
             ElasticArm::new(&shipped("panda.toml"), &[500.0; 7], Some(&[0.1; 7])).unwrap(),
         ),
         (
+            "ur5 (URDF)".into(),
+            ElasticArm::new(&shipped("ur5.urdf"), &[800.0; 6], Some(&[0.2; 6])).unwrap(),
+        ),
+        (
             "RPR".into(),
             ElasticArm::new(
                 &Robot::parse(RPR, "rpr.toml").unwrap(),
