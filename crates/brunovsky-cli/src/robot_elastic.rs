@@ -272,6 +272,10 @@ fn simulate(
             .map(|j| e[j] + reference.derivatives(run.t[k], j % n)[j / n])
             .collect()
     };
+    let z_model: Vec<nalgebra::DVector<f64>> = (0..run.t.len())
+        .map(|k| nalgebra::DVector::from_vec(z_of(k, true)))
+        .collect();
+    let (follows, warning) = crate::simulate::follow_check(run.deviation, &z_model, false, "M(q)");
     let peak_u = run.u.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
     let max_err_q = run
         .error
@@ -329,6 +333,8 @@ fn simulate(
             "max_abs_T_minus_z": run.deviation,
             "relative_T_minus_z": run.relative_deviation,
             "peak_u": peak_u,
+            "follows_linear_model": follows,
+            "warning": warning,
             "stats": {"steps": run.stats.steps, "rejected": run.stats.rejected, "rhs_evals": run.stats.rhs_evals},
         })),
         Format::Text => Ok(format!(
@@ -337,7 +343,7 @@ fn simulate(
              t_end = {t_end}, {} steps ({} rejected, {} right-hand sides)\n\
              max |q - q_d| at the end: {:.3e}\n\
              max |T(x) - z| (linear model, matrix exponential): {:.3e} ({:.3e} of the initial error)\n\
-             peak |u| = {:.4}\n{}",
+             peak |u| = {:.4}\n{}{}",
             robot.name,
             run.method,
             poles.iter().map(|p| (p.re, p.im)).collect::<Vec<_>>(),
@@ -349,7 +355,8 @@ fn simulate(
             run.deviation,
             run.relative_deviation,
             peak_u,
-            structure_text(structure)
+            structure_text(structure),
+            warning.map_or(String::new(), |w| format!("warning: {w}\n"))
         )),
         other => Err(CliError::arg(
             "--format",

@@ -172,6 +172,8 @@ fn closed_loop_follows_the_linear_model() {
         "deviation {dev:e}, relative {rel:e}"
     );
     assert_eq!(floats(&v["final_x"]).len(), 12);
+    assert_eq!(v["follows_linear_model"], true);
+    assert!(v["warning"].is_null());
     let mut with_csv = args.to_vec();
     with_csv.extend(["--format", "csv"]);
     let csv = text(&with_csv);
