@@ -342,7 +342,7 @@ fn simulate(
              poles {:?} per joint, k = {:?}\n\
              t_end = {t_end}, {} steps ({} rejected, {} right-hand sides)\n\
              max |q - q_d| at the end: {:.3e}\n\
-             max |T(x) - z| (linear model, matrix exponential): {:.3e} ({:.3e} of the initial error)\n\
+             max |T(x) - z| (linear model, matrix exponential): {:.3e} ({:.3e} of the error signal's size)\n\
              peak |u| = {:.4}\n{}{}",
             robot.name,
             run.method,
