@@ -129,13 +129,25 @@ fn puma_json_matches_the_numeric_rnea_and_kinematics() {
 /// same file (`Robot::load` reads `.urdf` with the URDF parser).
 #[test]
 fn urdf_robot_json_matches_the_library() {
-    let text = ok(&["robot", "robots/ur5.urdf", "--q", "0.1,-1,1,0.2,0.5,-0.3", "--format", "json"]);
+    let text = ok(&[
+        "robot",
+        "robots/ur5.urdf",
+        "--q",
+        "0.1,-1,1,0.2,0.5,-0.3",
+        "--format",
+        "json",
+    ]);
     let v: serde_json::Value = serde_json::from_str(&text).unwrap();
     let robot = Robot::load(root().join("robots/ur5.urdf")).unwrap();
     let q = [0.1, -1.0, 1.0, 0.2, 0.5, -0.3];
     let zero = [0.0; 6];
     let gn = rnea(&robot, &q, &zero, &zero, robot.gravity);
-    let g: Vec<f64> = v["G"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    let g: Vec<f64> = v["G"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
     for i in 0..6 {
         assert!(close(g[i], gn[i], 40.0), "G[{i}] {} vs {}", g[i], gn[i]);
     }

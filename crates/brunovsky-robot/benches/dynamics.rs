@@ -80,9 +80,13 @@ fn forward_dynamics(c: &mut Criterion) {
         let mut qdd = vec![0.0; n];
         g.bench_function(format!("compiled/{file}"), |b| {
             b.iter(|| {
-                model
-                    .compiled
-                    .forward_dynamics(&mut ws, black_box(&q), black_box(&qd), black_box(&tau), &mut qdd);
+                model.compiled.forward_dynamics(
+                    &mut ws,
+                    black_box(&q),
+                    black_box(&qd),
+                    black_box(&tau),
+                    &mut qdd,
+                );
                 black_box(&qdd);
             })
         });

@@ -93,11 +93,20 @@ fn main() {
                 tau: rng.vec(n, -20.0, 20.0),
             })
             .collect();
-        let mut text = format!("{n} {:?} {:?} {:?}\n", robot.gravity[0], robot.gravity[1], robot.gravity[2]);
+        let mut text = format!(
+            "{n} {:?} {:?} {:?}\n",
+            robot.gravity[0], robot.gravity[1], robot.gravity[2]
+        );
         let line = |v: &[f64]| v.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(" ");
         text += &(line(&robot.armature()) + "\n");
         for s in &states {
-            text += &format!("{} {} {} {}\n", line(&s.q), line(&s.qd), line(&s.qdd), line(&s.tau));
+            text += &format!(
+                "{} {} {} {}\n",
+                line(&s.q),
+                line(&s.qd),
+                line(&s.qdd),
+                line(&s.tau)
+            );
         }
         std::fs::write(dir.join(format!("{file}.states")), text).unwrap();
         // the chain for pin_bench.cpp, one body per line: kind (0 revolute, 1 prismatic), axis,
@@ -105,7 +114,11 @@ fn main() {
         let mut model_text = String::new();
         for b in &robot.chain(false).bodies {
             let (m, c, ic) = b.inertia.parts();
-            let kind = if b.kind == brunovsky_robot::JointType::Revolute { 0 } else { 1 };
+            let kind = if b.kind == brunovsky_robot::JointType::Revolute {
+                0
+            } else {
+                1
+            };
             let mut v = b.axis.to_vec();
             v.extend(b.placement.r.iter().flatten());
             v.extend(b.placement.p);
@@ -194,5 +207,9 @@ fn main() {
             );
         }
     }
-    std::fs::write(dir.join("request.json"), json!({"mode": "timing", "models": specs}).to_string()).unwrap();
+    std::fs::write(
+        dir.join("request.json"),
+        json!({"mode": "timing", "models": specs}).to_string(),
+    )
+    .unwrap();
 }

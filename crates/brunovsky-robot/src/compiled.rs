@@ -141,7 +141,6 @@ impl CompiledModel {
         self.programs().map(|p| p.program().n_ops())
     }
 
-
     /// The backends the nine programs run on (native code unless the host or a program is not
     /// supported by the JIT), in the order of [`PROGRAMS`].
     pub fn backends(&self) -> [brunovsky_sym::Backend; 9] {

@@ -201,9 +201,7 @@ impl Robot {
             path: path.display().to_string(),
             source,
         })?;
-        let urdf = path
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("urdf"));
+        let urdf = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("urdf"));
         if urdf {
             return Robot::parse_urdf(&src, &path.display().to_string());
         }

@@ -265,7 +265,10 @@ impl Robot {
 
     /// The end effector in the last joint frame: $B_n\,T_\text{tool}$.
     pub fn tip(&self) -> Placement<f64> {
-        let last = self.joints.last().map_or(Placement::identity(), |j| j.frame.clone());
+        let last = self
+            .joints
+            .last()
+            .map_or(Placement::identity(), |j| j.frame.clone());
         match &self.tool {
             Some(t) => last.compose(&tool_placement(t)),
             None => last,

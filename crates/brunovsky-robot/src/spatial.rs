@@ -46,7 +46,6 @@
 
 use brunovsky_sym::Scalar;
 
-
 use crate::robot::JointType;
 
 /// A 3-vector.
@@ -291,7 +290,9 @@ impl<S: Scalar> Inertia6<S> {
         let pp = dot3(p, p);
         let io = std::array::from_fn(|i| {
             std::array::from_fn(|j| {
-                let mut e = rio[i][j].clone() - hr[i].clone() * &p[j] - p[i].clone() * &hr[j]
+                let mut e = rio[i][j].clone()
+                    - hr[i].clone() * &p[j]
+                    - p[i].clone() * &hr[j]
                     - self.m.clone() * &(p[i].clone() * &p[j]);
                 if i == j {
                     e = e + k::<S>(2.0) * &hp + self.m.clone() * &pp;
@@ -400,7 +401,12 @@ impl Chain {
     }
 
     fn check<S>(&self, what: &str, v: &[S]) {
-        assert_eq!(v.len(), self.dof(), "spatial: {what} must have {} entries", self.dof());
+        assert_eq!(
+            v.len(),
+            self.dof(),
+            "spatial: {what} must have {} entries",
+            self.dof()
+        );
     }
 }
 
@@ -415,7 +421,11 @@ fn rodrigues<S: Scalar>(a: &[f64; 3], q: &S) -> M3<S> {
         let aij = a[i] * a[j];
         let diag = i == j;
         let mut out = if diag {
-            if aij == 1.0 { S::one() } else { c.clone() + &(k::<S>(aij) * &v) }
+            if aij == 1.0 {
+                S::one()
+            } else {
+                c.clone() + &(k::<S>(aij) * &v)
+            }
         } else if aij == 0.0 {
             z()
         } else {
@@ -572,7 +582,9 @@ impl<S: Scalar> BPieces<S> {
         let (f, n) = (lin(&iv), ang(&iv));
         // [w] Io - Io [w]: column j of [w] Io is w x Io_j; row i of Io [w] is -(w x Io_i)
         let wio: M3<S> = {
-            let cols: [V3<S>; 3] = std::array::from_fn(|j| cross3(&w, &[i.io[0][j].clone(), i.io[1][j].clone(), i.io[2][j].clone()]));
+            let cols: [V3<S>; 3] = std::array::from_fn(|j| {
+                cross3(&w, &[i.io[0][j].clone(), i.io[1][j].clone(), i.io[2][j].clone()])
+            });
             std::array::from_fn(|r| std::array::from_fn(|c| cols[c][r].clone()))
         };
         // [v][h] + [h][v] = v h^T + h v^T - 2 (v.h) I
@@ -580,7 +592,8 @@ impl<S: Scalar> BPieces<S> {
         let d = std::array::from_fn(|r| {
             std::array::from_fn(|c| {
                 // Io[w] = -( [w] Io )^T for symmetric Io
-                let mut e = wio[r][c].clone() + &wio[c][r] - vo[r].clone() * &i.h[c] - i.h[r].clone() * &vo[c];
+                let mut e =
+                    wio[r][c].clone() + &wio[c][r] - vo[r].clone() * &i.h[c] - i.h[r].clone() * &vo[c];
                 if r == c {
                     e = e + k::<S>(2.0) * &vh;
                 }
@@ -607,7 +620,10 @@ impl<S: Scalar> BPieces<S> {
         let (sv, sw) = (lin(s), ang(s));
         let half = k::<S>(0.5);
         let l = cross3(&self.a, &sw).map(|x| -(half.clone() * &x));
-        let an = add3(&sub3(&cross3(&self.b, &sv), &cross3(&self.n, &sw)), &mul3(&self.d, &sw));
+        let an = add3(
+            &sub3(&cross3(&self.b, &sv), &cross3(&self.n, &sw)),
+            &mul3(&self.d, &sw),
+        );
         join(l, an.map(|x| half.clone() * &x))
     }
     /// $B^T S$, with $B^T = \tfrac12\begin{pmatrix} 0 & -[b]_\times \\ [a]_\times & D + [n]_\times \end{pmatrix}$.
@@ -615,7 +631,10 @@ impl<S: Scalar> BPieces<S> {
         let (sv, sw) = (lin(s), ang(s));
         let half = k::<S>(0.5);
         let l = cross3(&self.b, &sw).map(|x| -(half.clone() * &x));
-        let an = add3(&add3(&cross3(&self.a, &sv), &cross3(&self.n, &sw)), &mul3(&self.d, &sw));
+        let an = add3(
+            &add3(&cross3(&self.a, &sv), &cross3(&self.n, &sw)),
+            &mul3(&self.d, &sw),
+        );
         join(l, an.map(|x| half.clone() * &x))
     }
 }
@@ -835,7 +854,8 @@ fn inertia_to_parent<S: Scalar>(x: &Placement<S>, im: &M6<S>) -> M6<S> {
             out[i][j] = a1[i][j].clone();
             out[j][i] = a1[i][j].clone();
             // (P A' P)_ij = P_i . (A' P)_:j
-            let pap = pm[i][0].clone() * &ap[0][j] + pm[i][1].clone() * &ap[1][j] + pm[i][2].clone() * &ap[2][j];
+            let pap =
+                pm[i][0].clone() * &ap[0][j] + pm[i][1].clone() * &ap[1][j] + pm[i][2].clone() * &ap[2][j];
             let e = d1[i][j].clone() + &pb[i][j] + &pb[j][i] - pap;
             out[3 + i][3 + j] = e.clone();
             out[3 + j][3 + i] = e;

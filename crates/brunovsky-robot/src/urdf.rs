@@ -45,7 +45,11 @@ fn err(origin: &str, message: String) -> RobotError {
 /// in the body frame.
 fn inertial_in(x_body_link: &Placement<f64>, inertial: &urdf_rs::Inertial) -> Inertia6<f64> {
     let i = &inertial.inertia;
-    let ic = [[i.ixx, i.ixy, i.ixz], [i.ixy, i.iyy, i.iyz], [i.ixz, i.iyz, i.izz]];
+    let ic = [
+        [i.ixx, i.ixy, i.ixz],
+        [i.ixy, i.iyy, i.iyz],
+        [i.ixz, i.iyz, i.izz],
+    ];
     let x = x_body_link.compose(&pose(&inertial.origin));
     link_inertia(&x, inertial.mass.value, [0.0; 3], ic)
 }
@@ -77,7 +81,8 @@ impl Robot {
     /// links), a body with two moving joints below it (naming the link and both joints), a
     /// zero joint axis, a negative mass or no moving joint.
     pub fn parse_urdf(src: &str, origin: &str) -> Result<Robot, RobotError> {
-        let doc = urdf_rs::read_from_string(src).map_err(|e| err(origin, format!("not a URDF robot: {e}")))?;
+        let doc =
+            urdf_rs::read_from_string(src).map_err(|e| err(origin, format!("not a URDF robot: {e}")))?;
         let links: HashMap<&str, &urdf_rs::Link> = doc.links.iter().map(|l| (l.name.as_str(), l)).collect();
         let mut children: HashMap<&str, Vec<&urdf_rs::Joint>> = HashMap::new();
         let mut has_parent: HashMap<&str, &str> = HashMap::new();
@@ -113,7 +118,11 @@ impl Robot {
             many => {
                 return Err(err(
                     origin,
-                    format!("{} root links ({}); expected one tree", many.len(), many.join(", ")),
+                    format!(
+                        "{} root links ({}); expected one tree",
+                        many.len(),
+                        many.join(", ")
+                    ),
                 ));
             }
         };
@@ -157,11 +166,16 @@ impl Robot {
                 }
             }
             for j in children.get(p.link).map_or(&[][..], |v| v.as_slice()) {
-                let names = format!("joint `{}` (parent `{}`, child `{}`)", j.name, j.parent.link, j.child.link);
+                let names = format!(
+                    "joint `{}` (parent `{}`, child `{}`)",
+                    j.name, j.parent.link, j.child.link
+                );
                 if j.mimic.is_some() {
                     return Err(err(
                         origin,
-                        format!("{names} is a mimic joint; mimic joints are not supported (serial chains of independent revolute, continuous and prismatic joints)"),
+                        format!(
+                            "{names} is a mimic joint; mimic joints are not supported (serial chains of independent revolute, continuous and prismatic joints)"
+                        ),
                     ));
                 }
                 let kind = match j.joint_type {
@@ -207,16 +221,20 @@ impl Robot {
                 }
                 let axis = a.map(|x| x / norm);
                 let lim = &j.limit;
-                let limits = (kind == JointType::Revolute
-                    && j.joint_type == urdf_rs::JointType::Revolute
+                let limits = (kind == JointType::Revolute && j.joint_type == urdf_rs::JointType::Revolute
                     || kind == JointType::Prismatic)
                     .then_some((lim.lower, lim.upper))
                     .filter(|(lo, hi)| lo.is_finite() && hi.is_finite() && lo < hi);
-                let (damping, friction) = j.dynamics.as_ref().map_or((0.0, 0.0), |d| (d.damping, d.friction));
+                let (damping, friction) = j
+                    .dynamics
+                    .as_ref()
+                    .map_or((0.0, 0.0), |d| (d.damping, d.friction));
                 if damping < 0.0 || friction < 0.0 {
                     return Err(err(
                         origin,
-                        format!("{names}: dynamics damping {damping}, friction {friction}; expected values >= 0"),
+                        format!(
+                            "{names}: dynamics damping {damping}, friction {friction}; expected values >= 0"
+                        ),
                     ));
                 }
                 joints.push(Joint {
@@ -255,7 +273,11 @@ impl Robot {
             ));
         }
         let last = joints.len() - 1;
-        let tips: Vec<&Placement<f64>> = leaves.iter().filter(|(b, _)| *b == last).map(|(_, x)| x).collect();
+        let tips: Vec<&Placement<f64>> = leaves
+            .iter()
+            .filter(|(b, _)| *b == last)
+            .map(|(_, x)| x)
+            .collect();
         let tool = match tips.as_slice() {
             [x] if **x != Placement::identity() => Some(Tool {
                 xyz: x.p,
@@ -270,7 +292,11 @@ impl Robot {
             j.inertia = ic;
         }
         Ok(Robot {
-            name: if doc.name.is_empty() { origin.to_string() } else { doc.name },
+            name: if doc.name.is_empty() {
+                origin.to_string()
+            } else {
+                doc.name
+            },
             source: format!("URDF file {origin}"),
             geometry: Geometry::Urdf,
             joints,
@@ -305,7 +331,11 @@ impl Robot {
         let chain = self.chain(false);
         let mut s = String::new();
         let _ = writeln!(s, "<?xml version=\"1.0\"?>");
-        let _ = writeln!(s, "<!-- {} (written by brunovsky-robot from {}) -->", self.name, self.source);
+        let _ = writeln!(
+            s,
+            "<!-- {} (written by brunovsky-robot from {}) -->",
+            self.name, self.source
+        );
         let _ = writeln!(s, "<robot name=\"{}\">", xml_escape(&self.name));
         let _ = writeln!(s, "  <link name=\"base\"/>");
         for (i, (b, j)) in chain.bodies.iter().zip(&self.joints).enumerate() {
@@ -329,7 +359,11 @@ impl Robot {
                 (JointType::Revolute, Some(_)) => "revolute",
                 (JointType::Prismatic, _) => "prismatic",
             };
-            let parent = if i == 0 { "base".to_string() } else { format!("link{i}") };
+            let parent = if i == 0 {
+                "base".to_string()
+            } else {
+                format!("link{i}")
+            };
             let _ = writeln!(s, "  <joint name=\"joint{n}\" type=\"{kind}\">");
             let _ = writeln!(
                 s,
@@ -337,14 +371,23 @@ impl Robot {
                 triple(b.placement.p),
                 triple(rpy_of(&b.placement.r))
             );
-            let _ = writeln!(s, "    <parent link=\"{parent}\"/>\n    <child link=\"link{n}\"/>");
+            let _ = writeln!(
+                s,
+                "    <parent link=\"{parent}\"/>\n    <child link=\"link{n}\"/>"
+            );
             let _ = writeln!(s, "    <axis xyz=\"{}\"/>", triple(b.axis));
             match j.limits {
                 Some((lo, hi)) => {
-                    let _ = writeln!(s, "    <limit lower=\"{lo:?}\" upper=\"{hi:?}\" effort=\"0\" velocity=\"0\"/>");
+                    let _ = writeln!(
+                        s,
+                        "    <limit lower=\"{lo:?}\" upper=\"{hi:?}\" effort=\"0\" velocity=\"0\"/>"
+                    );
                 }
                 None if kind == "prismatic" => {
-                    let _ = writeln!(s, "    <limit lower=\"-1e3\" upper=\"1e3\" effort=\"0\" velocity=\"0\"/>");
+                    let _ = writeln!(
+                        s,
+                        "    <limit lower=\"-1e3\" upper=\"1e3\" effort=\"0\" velocity=\"0\"/>"
+                    );
                 }
                 None => {}
             }

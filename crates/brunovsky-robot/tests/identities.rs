@@ -37,7 +37,13 @@ impl Rng {
     }
 }
 
-const ROBOTS: [&str; 5] = ["planar3r.toml", "puma560.toml", "panda.toml", "panda.urdf", "ur5.urdf"];
+const ROBOTS: [&str; 5] = [
+    "planar3r.toml",
+    "puma560.toml",
+    "panda.toml",
+    "panda.urdf",
+    "ur5.urdf",
+];
 
 fn max_abs(v: impl IntoIterator<Item = f64>) -> f64 {
     v.into_iter().fold(0.0, |a, x| a.max(x.abs()))
@@ -126,7 +132,11 @@ fn forward_dynamics_inverts_inverse_dynamics() {
             let chol = e.m.clone().cholesky().unwrap().solve(&rhs);
             let tol = 1e-10 * (1.0 + max_abs(qdd.iter().copied()));
             for i in 0..n {
-                for (what, got) in [("compiled ABA", back[i]), ("numeric ABA", num[i]), ("M^-1", chol[i])] {
+                for (what, got) in [
+                    ("compiled ABA", back[i]),
+                    ("numeric ABA", num[i]),
+                    ("M^-1", chol[i]),
+                ] {
                     assert!(
                         (got - qdd[i]).abs() < tol,
                         "{name}: {what} qdd[{i}] = {got} vs {} (tol {tol:e})",
@@ -161,7 +171,10 @@ fn separate_m_c_g_programs_equal_the_combined_one() {
             let dm = max_abs((&m - &e.m).iter().copied());
             let dc = max_abs((&c - &e.c).iter().copied());
             let dg = max_abs(g.iter().zip(e.g.iter()).map(|(a, b)| a - b));
-            assert!(dm < tol && dc < tol && dg < tol, "{name}: M {dm:e}, C {dc:e}, G {dg:e} (tol {tol:e})");
+            assert!(
+                dm < tol && dc < tol && dg < tol,
+                "{name}: M {dm:e}, C {dc:e}, G {dg:e} (tol {tol:e})"
+            );
         }
     }
 }

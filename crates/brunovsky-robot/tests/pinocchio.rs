@@ -92,7 +92,13 @@ fn models_match_pinocchio() {
     let robots = repo().join("robots");
     let mut specs = Vec::new();
     let mut models = Vec::new();
-    for name in ["ur5.urdf", "panda.urdf", "puma560.toml", "panda.toml", "planar3r.toml"] {
+    for name in [
+        "ur5.urdf",
+        "panda.urdf",
+        "puma560.toml",
+        "panda.toml",
+        "planar3r.toml",
+    ] {
         let robot = Robot::load(robots.join(name)).unwrap();
         let urdf = if name.ends_with(".urdf") {
             robots.join(name)
@@ -142,11 +148,26 @@ fn models_match_pinocchio() {
         assert_eq!(got["nq"].as_u64(), Some(n as u64), "{name}: Pinocchio's nq");
         let chain = model.robot.chain(true);
         let mut ws = model.compiled.workspace();
-        for (st, want) in spec["states"].as_array().unwrap().iter().zip(got["states"].as_array().unwrap()) {
-            let (q, qd, qdd, tau) = (floats(&st["q"]), floats(&st["qd"]), floats(&st["qdd"]), floats(&st["tau"]));
+        for (st, want) in spec["states"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .zip(got["states"].as_array().unwrap())
+        {
+            let (q, qd, qdd, tau) = (
+                floats(&st["q"]),
+                floats(&st["qd"]),
+                floats(&st["qdd"]),
+                floats(&st["tau"]),
+            );
             let e = model.evaluate(&q, &qd);
-            let m_rows: Vec<f64> = (0..n).flat_map(|i| (0..n).map(move |j| (i, j))).map(|(i, j)| e.m[(i, j)]).collect();
-            let cqd: Vec<f64> = (0..n).map(|i| (0..n).map(|j| e.c[(i, j)] * qd[j]).sum()).collect();
+            let m_rows: Vec<f64> = (0..n)
+                .flat_map(|i| (0..n).map(move |j| (i, j)))
+                .map(|(i, j)| e.m[(i, j)])
+                .collect();
+            let cqd: Vec<f64> = (0..n)
+                .map(|i| (0..n).map(|j| e.c[(i, j)] * qd[j]).sum())
+                .collect();
             let mut t = vec![0.0; n];
             model.compiled.inverse_dynamics(&mut ws, &q, &qd, &qdd, &mut t);
             let mut a = vec![0.0; n];
@@ -155,7 +176,10 @@ fn models_match_pinocchio() {
             let r: Vec<f64> = last.r.iter().flatten().copied().collect();
             let scale = 1.0 + max_abs(m_rows.iter().copied()) + max_abs(e.g.iter().copied());
             let tol = 1e-12 * scale * (1.0 + max_abs(qd.iter().copied())).powi(2);
-            let c_rows: Vec<f64> = (0..n).flat_map(|i| (0..n).map(move |j| (i, j))).map(|(i, j)| e.c[(i, j)]).collect();
+            let c_rows: Vec<f64> = (0..n)
+                .flat_map(|i| (0..n).map(move |j| (i, j)))
+                .map(|(i, j)| e.c[(i, j)])
+                .collect();
             let checks: [(&str, Vec<f64>, &str, f64); 8] = [
                 ("M", m_rows, "m", tol),
                 ("C", c_rows, "c", tol),

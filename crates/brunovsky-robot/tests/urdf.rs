@@ -49,7 +49,10 @@ fn shipped_urdfs_load_as_serial_chains() {
     assert!((panda.joints[0].viscous - 0.003).abs() < 1e-15);
     // the fixed links end in one leaf, panda_hand_tcp: 0.107 + 0.1034 m along z_7, -pi/4 about it
     let tool = panda.tool.expect("panda_hand_tcp as the tool");
-    assert!((tool.xyz[2] - (0.107 + 0.1034)).abs() < 1e-15 && (tool.rpy[2] + std::f64::consts::FRAC_PI_4).abs() < 1e-15);
+    assert!(
+        (tool.xyz[2] - (0.107 + 0.1034)).abs() < 1e-15
+            && (tool.rpy[2] + std::f64::consts::FRAC_PI_4).abs() < 1e-15
+    );
     let ur5 = Robot::load(robots_dir().join("ur5.urdf")).unwrap();
     assert_eq!(ur5.dof(), 6);
     assert!(ur5.joints.iter().all(|j| j.kind == JointType::Revolute));
@@ -130,7 +133,10 @@ fn dh_robots_written_as_urdf_read_back_to_the_same_model() {
             a.compiled.forward_dynamics(&mut wa, &q, &qd, &ta, &mut qa);
             b.compiled.forward_dynamics(&mut wb, &q, &qd, &ta, &mut qb);
             let d = max_abs(qa.iter().zip(&qb).map(|(u, v)| u - v));
-            assert!(d < 1e-9 * (1.0 + max_abs(qa.iter().copied())), "{name}: qdd differs by {d:e}");
+            assert!(
+                d < 1e-9 * (1.0 + max_abs(qa.iter().copied())),
+                "{name}: qdd differs by {d:e}"
+            );
         }
     }
 }
@@ -167,9 +173,7 @@ fn fixed_joints_inertial_rotations_and_axes_are_honoured() {
         link("a", 1.0, "0.5 0 0", "0 0 0", 0.01, 0.01, 0.01),
         link("b", 2.0, "0 0 0", "0 0 0", 0.02, 0.02, 0.02),
         joint("j1", "revolute", "base", "a", "0 0 0.1", "0 0 0", "0 0 1"),
-        format!(
-            r#"<joint name="f" type="fixed"><origin xyz="1 0 0" rpy="0 0 0.3"/><parent link="a"/><child link="b"/></joint>"#
-        ),
+        r#"<joint name="f" type="fixed"><origin xyz="1 0 0" rpy="0 0 0.3"/><parent link="a"/><child link="b"/></joint>"#.to_string(),
     ]);
     // merged: m = 3, c = (0.5 + 2)/3 in x; I_zz about c = 0.01 + 0.02 + 1 (0.5 - c)^2 + 2 (1 - c)^2
     let c = 2.5 / 3.0;
@@ -182,7 +186,12 @@ fn fixed_joints_inertial_rotations_and_axes_are_honoured() {
     ]);
     let (ms, mm) = (model_of(&split), model_of(&merged));
     let (es, em) = (ms.evaluate(&[0.7], &[0.4]), mm.evaluate(&[0.7], &[0.4]));
-    assert!((es.m[(0, 0)] - em.m[(0, 0)]).abs() < 1e-12, "{} vs {}", es.m, em.m);
+    assert!(
+        (es.m[(0, 0)] - em.m[(0, 0)]).abs() < 1e-12,
+        "{} vs {}",
+        es.m,
+        em.m
+    );
     assert!((es.m[(0, 0)] - (0.01 + 0.02 + 0.25 + 2.0)).abs() < 1e-12);
 
     // rotated inertial: diag(1, 2, 3) turned by yaw pi/2 about z is diag(2, 1, 3); with a
@@ -227,19 +236,34 @@ fn unsupported_urdfs_are_refused_with_joint_and_link_named() {
     let j = |n: &str, p: &str, c: &str| joint(n, "revolute", p, c, "0 0 0", "0 0 0", "0 0 1");
     refused("<robot name=\"x\"><link", &["not a URDF robot"]);
     refused(
-        &robot(&[l("base"), l("a"), joint("free", "floating", "base", "a", "0 0 0", "0 0 0", "0 0 1")]),
+        &robot(&[
+            l("base"),
+            l("a"),
+            joint("free", "floating", "base", "a", "0 0 0", "0 0 0", "0 0 1"),
+        ]),
         &["joint `free`", "`base`", "`a`", "Floating"],
     );
     refused(
-        &robot(&[l("base"), l("a"), joint("p", "planar", "base", "a", "0 0 0", "0 0 0", "0 0 1")]),
+        &robot(&[
+            l("base"),
+            l("a"),
+            joint("p", "planar", "base", "a", "0 0 0", "0 0 0", "0 0 1"),
+        ]),
         &["joint `p`", "Planar"],
     );
-    let mimic = format!(
-        r#"<joint name="m" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/><mimic joint="j"/></joint>"#
-    );
-    refused(&robot(&[l("base"), l("a"), l("b"), j("j", "base", "a"), mimic]), &["joint `m`", "mimic"]);
+    let mimic = r#"<joint name="m" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/><mimic joint="j"/></joint>"#.to_string();
     refused(
-        &robot(&[l("base"), l("a"), l("b"), j("j1", "base", "a"), j("j2", "base", "b")]),
+        &robot(&[l("base"), l("a"), l("b"), j("j", "base", "a"), mimic]),
+        &["joint `m`", "mimic"],
+    );
+    refused(
+        &robot(&[
+            l("base"),
+            l("a"),
+            l("b"),
+            j("j1", "base", "a"),
+            j("j2", "base", "b"),
+        ]),
         &["branches", "`base`", "`j1`", "`j2`"],
     );
     // a branch behind a fixed joint is still a branch of the same body
@@ -258,15 +282,26 @@ fn unsupported_urdfs_are_refused_with_joint_and_link_named() {
         ]),
         &["branches", "`j1`", "`j2`", "`j3`"],
     );
-    refused(&robot(&[l("base"), j("j1", "base", "ghost")]), &["joint `j1`", "`ghost`", "not defined"]);
+    refused(
+        &robot(&[l("base"), j("j1", "base", "ghost")]),
+        &["joint `j1`", "`ghost`", "not defined"],
+    );
     refused(&robot(&[l("base"), l("a")]), &["2 root links", "base", "a"]);
     refused(&robot(&[l("base")]), &["no revolute"]);
     refused(
-        &robot(&[l("base"), l("a"), joint("j", "revolute", "base", "a", "0 0 0", "0 0 0", "0 0 0")]),
+        &robot(&[
+            l("base"),
+            l("a"),
+            joint("j", "revolute", "base", "a", "0 0 0", "0 0 0", "0 0 0"),
+        ]),
         &["joint `j`", "axis", "not a direction"],
     );
     refused(
-        &robot(&[l("base"), link("a", -1.0, "0 0 0", "0 0 0", 0.1, 0.1, 0.1), j("j", "base", "a")]),
+        &robot(&[
+            l("base"),
+            link("a", -1.0, "0 0 0", "0 0 0", 0.1, 0.1, 0.1),
+            j("j", "base", "a"),
+        ]),
         &["link `a`", "mass -1"],
     );
 }

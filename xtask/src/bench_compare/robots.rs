@@ -38,8 +38,7 @@ use std::process::{Command, Stdio};
 
 use super::{bootstrap_python, cpu_model, load_average};
 
-const USAGE: &str =
-    "usage: cargo xtask bench-compare --robots [--quick] [--rounds N] [--skip-cpp] [--skip-python] [--out FILE]";
+const USAGE: &str = "usage: cargo xtask bench-compare --robots [--quick] [--rounds N] [--skip-cpp] [--skip-python] [--out FILE]";
 
 const ROBOTS: [&str; 4] = ["puma560.toml", "panda.toml", "ur5.urdf", "panda.urdf"];
 
@@ -75,7 +74,9 @@ fn parse_args(args: &[String]) -> Result<Options> {
             "--robots" => {}
             "--quick" => o.quick = true,
             "--rounds" => {
-                let v = it.next().ok_or_else(|| anyhow!("--rounds needs a positive integer"))?;
+                let v = it
+                    .next()
+                    .ok_or_else(|| anyhow!("--rounds needs a positive integer"))?;
                 o.rounds = v
                     .parse()
                     .ok()
@@ -84,7 +85,11 @@ fn parse_args(args: &[String]) -> Result<Options> {
             }
             "--skip-cpp" => o.skip_cpp = true,
             "--skip-python" => o.skip_python = true,
-            "--out" => o.out = Some(PathBuf::from(it.next().ok_or_else(|| anyhow!("--out needs a file path"))?)),
+            "--out" => {
+                o.out = Some(PathBuf::from(
+                    it.next().ok_or_else(|| anyhow!("--out needs a file path"))?,
+                ))
+            }
             other => bail!("unknown argument `{other}`; {USAGE}"),
         }
     }
@@ -123,7 +128,10 @@ fn times_of(rows: &[Value]) -> Times {
     rows.iter()
         .filter_map(|r| {
             Some((
-                (r["robot"].as_str()?.to_string(), r["kernel"].as_str()?.to_string()),
+                (
+                    r["robot"].as_str()?.to_string(),
+                    r["kernel"].as_str()?.to_string(),
+                ),
                 r["seconds"].as_f64()?,
             ))
         })
@@ -156,10 +164,15 @@ fn build_cpp(root: &Path, prefix: &Path) -> Result<PathBuf> {
     }
     let eigen = Path::new("/usr/include/eigen3");
     if !eigen.is_dir() {
-        bail!("no {} (install Debian's libeigen3-dev: apt-get install libeigen3-dev)", eigen.display());
+        bail!(
+            "no {} (install Debian's libeigen3-dev: apt-get install libeigen3-dev)",
+            eigen.display()
+        );
     }
     let lib = prefix.join("lib");
-    eprintln!("bench-compare: compiling benches/compare/pin_bench.cpp against Pinocchio's headers (-O3, a few minutes)…");
+    eprintln!(
+        "bench-compare: compiling benches/compare/pin_bench.cpp against Pinocchio's headers (-O3, a few minutes)…"
+    );
     let status = Command::new("g++")
         .args(["-O3", "-march=native", "-DNDEBUG", "-std=c++17"])
         .args([
@@ -193,7 +206,14 @@ pub fn run(root: &Path, args: &[String]) -> Result<()> {
     eprintln!("bench-compare: building the Rust side (release)…");
     let status = Command::new(&cargo)
         .current_dir(root)
-        .args(["build", "--release", "-p", "brunovsky-robot", "--example", "bench_robots"])
+        .args([
+            "build",
+            "--release",
+            "-p",
+            "brunovsky-robot",
+            "--example",
+            "bench_robots",
+        ])
         .status()
         .context("running cargo build")?;
     if !status.success() {
@@ -230,7 +250,9 @@ pub fn run(root: &Path, args: &[String]) -> Result<()> {
                 .arg(root.join("benches/compare/pin_reference.py"))
                 .arg(&req_path),
         )?;
-        let reply = rows.first().ok_or_else(|| anyhow!("pin_reference.py printed nothing"))?;
+        let reply = rows
+            .first()
+            .ok_or_else(|| anyhow!("pin_reference.py printed nothing"))?;
         pin_version = reply["pinocchio"].clone();
         for m in reply["models"].as_array().into_iter().flatten() {
             let name = m["name"].as_str().unwrap_or_default().to_string();
@@ -299,7 +321,11 @@ pub fn run(root: &Path, args: &[String]) -> Result<()> {
     for r in ROBOTS {
         for (k, what, target) in KERNELS {
             let key = (r.to_string(), k.to_string());
-            let (o, c, p) = (ours.get(&key).copied(), cpp_times.get(&key).copied(), py_times.get(&key).copied());
+            let (o, c, p) = (
+                ours.get(&key).copied(),
+                cpp_times.get(&key).copied(),
+                py_times.get(&key).copied(),
+            );
             let verdict = match (target, o, c) {
                 (Some(t), Some(o), Some(c)) if o / c <= t => format!("<= {t}: met"),
                 (Some(t), Some(_), Some(_)) => {
@@ -326,11 +352,17 @@ pub fn run(root: &Path, args: &[String]) -> Result<()> {
             }));
         }
         if let Some(call) = py_call.get(r) {
-            let _ = writeln!(s, "{:<13} (a Python call that does nothing: {:.0} ns)", r, call * 1e9);
+            let _ = writeln!(
+                s,
+                "{:<13} (a Python call that does nothing: {:.0} ns)",
+                r,
+                call * 1e9
+            );
         }
     }
     for row in &ours_rows {
-        if let (Some("numeric_id" | "numeric_fd"), Some(r)) = (row["kernel"].as_str(), row["robot"].as_str()) {
+        if let (Some("numeric_id" | "numeric_fd"), Some(r)) = (row["kernel"].as_str(), row["robot"].as_str())
+        {
             let _ = writeln!(
                 s,
                 "{:<13} {:<30} {:>10}  (the f64 spatial recursions, not compiled, for reference)",
@@ -344,7 +376,9 @@ pub fn run(root: &Path, args: &[String]) -> Result<()> {
         let _ = writeln!(s, "{cpp_note}");
     }
     print!("{s}");
-    let out = opts.out.unwrap_or_else(|| root.join("target/bench-compare/robots.json"));
+    let out = opts
+        .out
+        .unwrap_or_else(|| root.join("target/bench-compare/robots.json"));
     let doc = json!({
         "schema": "brunovsky-bench-compare-robots/1",
         "pinocchio": pin_version,
