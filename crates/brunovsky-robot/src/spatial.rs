@@ -13,7 +13,7 @@
 //!   \omega\times\omega')$, $(v,\omega)\times^*(f,n) = (\omega\times f,\ \omega\times n + v\times f)$.
 //! - A rigid-body inertia ([`Inertia6`]) is $(m, h = m c, I_o)$ about the frame origin, acting as
 //!   $I\,(v,\omega) = (m v - h\times\omega,\ I_o\omega + h\times v)$ with
-//!   $I_o = I_c - m[c]_\times^2$.
+//!   $I_o = I_c - m\[c\]_\times^2$.
 //! - The chain ([`Chain`]): body $i$'s frame is its joint frame; ${}^{i-1}X_i(q_i) = P_i\,J_i(q_i)$
 //!   with the fixed placement $P_i$ and the joint motion $J_i$ (a rotation by $q_i$ about the unit
 //!   axis $a_i$, or a translation $q_i a_i$); the motion subspace is $S_i = (0, a_i)$ (revolute) or
@@ -250,7 +250,7 @@ pub struct Inertia6<S> {
     pub m: S,
     /// First moment $h = m c$.
     pub h: V3<S>,
-    /// $I_o = I_c - m [c]_\times^2$ (rows).
+    /// $I_o = I_c - m \[c\]_\times^2$ (rows).
     pub io: M3<S>,
 }
 
@@ -279,7 +279,7 @@ impl<S: Scalar> Inertia6<S> {
         }
     }
     /// The inertia given in $b$ expressed in $a$ (${}^aX_b$): $h_a = R h + m p$,
-    /// $I_{o,a} = R I_o R^T - [h'][p] - [p][h'] - m [p]^2$ with $h' = R h$.
+    /// $I_{o,a} = R I_o R^T - \[h'\]\[p\] - \[p\]\[h'\] - m \[p\]^2$ with $h' = R h$.
     pub fn to_parent(&self, x: &Placement<S>) -> Inertia6<S> {
         let hr = mul3(&x.r, &self.h);
         let rio = mm3(&mm3(&x.r, &self.io), &transpose3(&x.r));
@@ -323,7 +323,7 @@ impl<S: Scalar> Inertia6<S> {
 
 impl Inertia6<f64> {
     /// Mass $m$, centre of mass $c = h/m$ ($0$ for a massless body) and the tensor about the
-    /// centre of mass $I_c = I_o + m[c]_\times^2$ (rows), in the same frame.
+    /// centre of mass $I_c = I_o + m\[c\]_\times^2$ (rows), in the same frame.
     pub fn parts(&self) -> (f64, [f64; 3], [[f64; 3]; 3]) {
         let m = self.m;
         let c = if m > 0.0 { self.h.map(|h| h / m) } else { [0.0; 3] };
@@ -560,10 +560,10 @@ pub fn crba<S: Scalar>(chain: &Chain, q: &[S]) -> Vec<Vec<S>> {
 }
 
 /// The pieces of $B(I, v)$ of one body (or a sum of bodies) in the base frame:
-/// $B = \tfrac12\begin{pmatrix} 0 & -[a]_\times \\ [b]_\times & D - [n]_\times \end{pmatrix}$
+/// $B = \tfrac12\begin{pmatrix} 0 & -\[a\]_\times \\ \[b\]_\times & D - \[n\]_\times \end{pmatrix}$
 /// with $a = \dot h + f$, $b = \dot h - f$, $D = \dot I_o$ and $(f, n) = I v$, where
 /// $\dot h = m v_o + \omega\times h$ and
-/// $\dot I_o = [\omega]_\times I_o - I_o[\omega]_\times - [v_o]_\times[h]_\times - [h]_\times[v_o]_\times$
+/// $\dot I_o = \[\omega\]_\times I_o - I_o\[\omega\]_\times - \[v_o\]_\times\[h\]_\times - \[h\]_\times\[v_o\]_\times$
 /// are the rates of the body's inertia parameters ($\dot I = (v\times^*) I - I (v\times)$).
 /// Sums of bodies add the pieces, so the composite $B^C_k$ costs 15 additions per body.
 #[derive(Clone)]
@@ -626,7 +626,7 @@ impl<S: Scalar> BPieces<S> {
         );
         join(l, an.map(|x| half.clone() * &x))
     }
-    /// $B^T S$, with $B^T = \tfrac12\begin{pmatrix} 0 & -[b]_\times \\ [a]_\times & D + [n]_\times \end{pmatrix}$.
+    /// $B^T S$, with $B^T = \tfrac12\begin{pmatrix} 0 & -\[b\]_\times \\ \[a\]_\times & D + \[n\]_\times \end{pmatrix}$.
     fn apply_t(&self, s: &V6<S>) -> V6<S> {
         let (sv, sw) = (lin(s), ang(s));
         let half = k::<S>(0.5);
@@ -833,7 +833,7 @@ fn skew<S: Scalar>(p: &V3<S>) -> M3<S> {
 
 /// A symmetric 6x6 inertia-like matrix $\begin{pmatrix} A & B \\ B^T & D \end{pmatrix}$ in $b$
 /// expressed in $a$: ${}^aX_b^*\, I\, {}^aX_b^{-1}$ by blocks: with $A' = R A R^T$,
-/// $B' = R B R^T$, $D' = R D R^T$ and $P = [p]_\times$, the result is
+/// $B' = R B R^T$, $D' = R D R^T$ and $P = \[p\]_\times$, the result is
 /// $\begin{pmatrix} A' & B' - A'P \\ \cdot & D' + P B' + (P B')^T - P A' P \end{pmatrix}$.
 fn inertia_to_parent<S: Scalar>(x: &Placement<S>, im: &M6<S>) -> M6<S> {
     let r = &x.r;
