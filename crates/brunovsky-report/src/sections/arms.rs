@@ -57,8 +57,9 @@ fn build(opts: &Options, s: &mut Section) -> Result<(), BoxError> {
     s.prose(&format!(
         "The Puma 560 of `{PUMA}` (DH parameters and link inertias of Corke & Armstrong-Helouvry 1994, as in \
          Corke's Robotics Toolbox) is modelled symbolically by brunovsky-robot: forward kinematics, the \
-         geometric Jacobian, M(q) and G(q) by Lagrange on the expression DAG, C(q, q') from the Christoffel \
-         symbols, all compiled to native programs. At the toolbox's nominal configuration qn = [0, pi/4, pi, 0, \
+         geometric Jacobian, and the spatial-algebra recursions run on the expression DAG: M(q) by the \
+         composite-rigid-body algorithm, C(q, q') by the Coriolis recursion (equal to the Christoffel form), \
+         G(q) by Newton–Euler, all compiled to native programs. At the toolbox's nominal configuration qn = [0, pi/4, pi, 0, \
          pi/4, 0] the values below are compared with those the toolbox's own tests assert (printed to four \
          decimals). The same model is checked in brunovsky-robot's tests against an independent numeric \
          Newton–Euler pass, and for M symmetric positive definite and M' - 2C skew."
