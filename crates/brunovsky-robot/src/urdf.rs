@@ -331,11 +331,10 @@ impl Robot {
         let chain = self.chain(false);
         let mut s = String::new();
         let _ = writeln!(s, "<?xml version=\"1.0\"?>");
-        let _ = writeln!(
-            s,
-            "<!-- {} (written by brunovsky-robot from {}) -->",
-            self.name, self.source
-        );
+        // an XML comment may not contain "--"
+        let comment =
+            format!("{} (written by brunovsky-robot from {})", self.name, self.source).replace("--", "- -");
+        let _ = writeln!(s, "<!-- {comment} -->");
         let _ = writeln!(s, "<robot name=\"{}\">", xml_escape(&self.name));
         let _ = writeln!(s, "  <link name=\"base\"/>");
         for (i, (b, j)) in chain.bodies.iter().zip(&self.joints).enumerate() {
