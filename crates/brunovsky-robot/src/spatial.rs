@@ -13,7 +13,7 @@
 //!   \omega\times\omega')$, $(v,\omega)\times^*(f,n) = (\omega\times f,\ \omega\times n + v\times f)$.
 //! - A rigid-body inertia ([`Inertia6`]) is $(m, h = m c, I_o)$ about the frame origin, acting as
 //!   $I\,(v,\omega) = (m v - h\times\omega,\ I_o\omega + h\times v)$ with
-//!   $I_o = I_c - m[c]_\times^2$.
+//!   $I_o = I_c - m\[c\]_\times^2$.
 //! - The chain ([`Chain`]): body $i$'s frame is its joint frame; ${}^{i-1}X_i(q_i) = P_i\,J_i(q_i)$
 //!   with the fixed placement $P_i$ and the joint motion $J_i$ (a rotation by $q_i$ about the unit
 //!   axis $a_i$, or a translation $q_i a_i$); the motion subspace is $S_i = (0, a_i)$ (revolute) or
@@ -45,7 +45,6 @@
 #![allow(clippy::needless_range_loop)]
 
 use brunovsky_sym::Scalar;
-
 
 use crate::robot::JointType;
 
@@ -251,7 +250,7 @@ pub struct Inertia6<S> {
     pub m: S,
     /// First moment $h = m c$.
     pub h: V3<S>,
-    /// $I_o = I_c - m [c]_\times^2$ (rows).
+    /// $I_o = I_c - m \[c\]_\times^2$ (rows).
     pub io: M3<S>,
 }
 
@@ -280,7 +279,7 @@ impl<S: Scalar> Inertia6<S> {
         }
     }
     /// The inertia given in $b$ expressed in $a$ (${}^aX_b$): $h_a = R h + m p$,
-    /// $I_{o,a} = R I_o R^T - [h'][p] - [p][h'] - m [p]^2$ with $h' = R h$.
+    /// $I_{o,a} = R I_o R^T - \[h'\]\[p\] - \[p\]\[h'\] - m \[p\]^2$ with $h' = R h$.
     pub fn to_parent(&self, x: &Placement<S>) -> Inertia6<S> {
         let hr = mul3(&x.r, &self.h);
         let rio = mm3(&mm3(&x.r, &self.io), &transpose3(&x.r));
@@ -291,7 +290,9 @@ impl<S: Scalar> Inertia6<S> {
         let pp = dot3(p, p);
         let io = std::array::from_fn(|i| {
             std::array::from_fn(|j| {
-                let mut e = rio[i][j].clone() - hr[i].clone() * &p[j] - p[i].clone() * &hr[j]
+                let mut e = rio[i][j].clone()
+                    - hr[i].clone() * &p[j]
+                    - p[i].clone() * &hr[j]
                     - self.m.clone() * &(p[i].clone() * &p[j]);
                 if i == j {
                     e = e + k::<S>(2.0) * &hp + self.m.clone() * &pp;
@@ -322,7 +323,7 @@ impl<S: Scalar> Inertia6<S> {
 
 impl Inertia6<f64> {
     /// Mass $m$, centre of mass $c = h/m$ ($0$ for a massless body) and the tensor about the
-    /// centre of mass $I_c = I_o + m[c]_\times^2$ (rows), in the same frame.
+    /// centre of mass $I_c = I_o + m\[c\]_\times^2$ (rows), in the same frame.
     pub fn parts(&self) -> (f64, [f64; 3], [[f64; 3]; 3]) {
         let m = self.m;
         let c = if m > 0.0 { self.h.map(|h| h / m) } else { [0.0; 3] };
@@ -400,7 +401,12 @@ impl Chain {
     }
 
     fn check<S>(&self, what: &str, v: &[S]) {
-        assert_eq!(v.len(), self.dof(), "spatial: {what} must have {} entries", self.dof());
+        assert_eq!(
+            v.len(),
+            self.dof(),
+            "spatial: {what} must have {} entries",
+            self.dof()
+        );
     }
 }
 
@@ -415,7 +421,11 @@ fn rodrigues<S: Scalar>(a: &[f64; 3], q: &S) -> M3<S> {
         let aij = a[i] * a[j];
         let diag = i == j;
         let mut out = if diag {
-            if aij == 1.0 { S::one() } else { c.clone() + &(k::<S>(aij) * &v) }
+            if aij == 1.0 {
+                S::one()
+            } else {
+                c.clone() + &(k::<S>(aij) * &v)
+            }
         } else if aij == 0.0 {
             z()
         } else {
@@ -550,10 +560,10 @@ pub fn crba<S: Scalar>(chain: &Chain, q: &[S]) -> Vec<Vec<S>> {
 }
 
 /// The pieces of $B(I, v)$ of one body (or a sum of bodies) in the base frame:
-/// $B = \tfrac12\begin{pmatrix} 0 & -[a]_\times \\ [b]_\times & D - [n]_\times \end{pmatrix}$
+/// $B = \tfrac12\begin{pmatrix} 0 & -\[a\]_\times \\ \[b\]_\times & D - \[n\]_\times \end{pmatrix}$
 /// with $a = \dot h + f$, $b = \dot h - f$, $D = \dot I_o$ and $(f, n) = I v$, where
 /// $\dot h = m v_o + \omega\times h$ and
-/// $\dot I_o = [\omega]_\times I_o - I_o[\omega]_\times - [v_o]_\times[h]_\times - [h]_\times[v_o]_\times$
+/// $\dot I_o = \[\omega\]_\times I_o - I_o\[\omega\]_\times - \[v_o\]_\times\[h\]_\times - \[h\]_\times\[v_o\]_\times$
 /// are the rates of the body's inertia parameters ($\dot I = (v\times^*) I - I (v\times)$).
 /// Sums of bodies add the pieces, so the composite $B^C_k$ costs 15 additions per body.
 #[derive(Clone)]
@@ -572,7 +582,9 @@ impl<S: Scalar> BPieces<S> {
         let (f, n) = (lin(&iv), ang(&iv));
         // [w] Io - Io [w]: column j of [w] Io is w x Io_j; row i of Io [w] is -(w x Io_i)
         let wio: M3<S> = {
-            let cols: [V3<S>; 3] = std::array::from_fn(|j| cross3(&w, &[i.io[0][j].clone(), i.io[1][j].clone(), i.io[2][j].clone()]));
+            let cols: [V3<S>; 3] = std::array::from_fn(|j| {
+                cross3(&w, &[i.io[0][j].clone(), i.io[1][j].clone(), i.io[2][j].clone()])
+            });
             std::array::from_fn(|r| std::array::from_fn(|c| cols[c][r].clone()))
         };
         // [v][h] + [h][v] = v h^T + h v^T - 2 (v.h) I
@@ -580,7 +592,8 @@ impl<S: Scalar> BPieces<S> {
         let d = std::array::from_fn(|r| {
             std::array::from_fn(|c| {
                 // Io[w] = -( [w] Io )^T for symmetric Io
-                let mut e = wio[r][c].clone() + &wio[c][r] - vo[r].clone() * &i.h[c] - i.h[r].clone() * &vo[c];
+                let mut e =
+                    wio[r][c].clone() + &wio[c][r] - vo[r].clone() * &i.h[c] - i.h[r].clone() * &vo[c];
                 if r == c {
                     e = e + k::<S>(2.0) * &vh;
                 }
@@ -607,15 +620,21 @@ impl<S: Scalar> BPieces<S> {
         let (sv, sw) = (lin(s), ang(s));
         let half = k::<S>(0.5);
         let l = cross3(&self.a, &sw).map(|x| -(half.clone() * &x));
-        let an = add3(&sub3(&cross3(&self.b, &sv), &cross3(&self.n, &sw)), &mul3(&self.d, &sw));
+        let an = add3(
+            &sub3(&cross3(&self.b, &sv), &cross3(&self.n, &sw)),
+            &mul3(&self.d, &sw),
+        );
         join(l, an.map(|x| half.clone() * &x))
     }
-    /// $B^T S$, with $B^T = \tfrac12\begin{pmatrix} 0 & -[b]_\times \\ [a]_\times & D + [n]_\times \end{pmatrix}$.
+    /// $B^T S$, with $B^T = \tfrac12\begin{pmatrix} 0 & -\[b\]_\times \\ \[a\]_\times & D + \[n\]_\times \end{pmatrix}$.
     fn apply_t(&self, s: &V6<S>) -> V6<S> {
         let (sv, sw) = (lin(s), ang(s));
         let half = k::<S>(0.5);
         let l = cross3(&self.b, &sw).map(|x| -(half.clone() * &x));
-        let an = add3(&add3(&cross3(&self.a, &sv), &cross3(&self.n, &sw)), &mul3(&self.d, &sw));
+        let an = add3(
+            &add3(&cross3(&self.a, &sv), &cross3(&self.n, &sw)),
+            &mul3(&self.d, &sw),
+        );
         join(l, an.map(|x| half.clone() * &x))
     }
 }
@@ -814,7 +833,7 @@ fn skew<S: Scalar>(p: &V3<S>) -> M3<S> {
 
 /// A symmetric 6x6 inertia-like matrix $\begin{pmatrix} A & B \\ B^T & D \end{pmatrix}$ in $b$
 /// expressed in $a$: ${}^aX_b^*\, I\, {}^aX_b^{-1}$ by blocks: with $A' = R A R^T$,
-/// $B' = R B R^T$, $D' = R D R^T$ and $P = [p]_\times$, the result is
+/// $B' = R B R^T$, $D' = R D R^T$ and $P = \[p\]_\times$, the result is
 /// $\begin{pmatrix} A' & B' - A'P \\ \cdot & D' + P B' + (P B')^T - P A' P \end{pmatrix}$.
 fn inertia_to_parent<S: Scalar>(x: &Placement<S>, im: &M6<S>) -> M6<S> {
     let r = &x.r;
@@ -835,7 +854,8 @@ fn inertia_to_parent<S: Scalar>(x: &Placement<S>, im: &M6<S>) -> M6<S> {
             out[i][j] = a1[i][j].clone();
             out[j][i] = a1[i][j].clone();
             // (P A' P)_ij = P_i . (A' P)_:j
-            let pap = pm[i][0].clone() * &ap[0][j] + pm[i][1].clone() * &ap[1][j] + pm[i][2].clone() * &ap[2][j];
+            let pap =
+                pm[i][0].clone() * &ap[0][j] + pm[i][1].clone() * &ap[1][j] + pm[i][2].clone() * &ap[2][j];
             let e = d1[i][j].clone() + &pb[i][j] + &pb[j][i] - pap;
             out[3 + i][3 + j] = e.clone();
             out[3 + j][3 + i] = e;
