@@ -177,7 +177,7 @@ mod tests {
 
     #[test]
     fn format_lists_read_as_a_sentence() {
-        assert_eq!(names(ROBOT_FORMATS), "text or json");
+        assert_eq!(names(ROBOT_FORMATS), "text, json or csv");
         assert_eq!(names(SIMULATE_FORMATS), "json, csv or text");
         assert_eq!(names(&[Format::Csv]), "csv");
     }

@@ -111,7 +111,7 @@ fn each_subcommand_lists_and_accepts_only_its_formats() {
         (&["linearize"], &["text", "json", "markdown"]),
         (&["simulate"], &["json", "csv", "text"]),
         (&["rmrc"], &["text", "json", "csv"]),
-        (&["robot"], &["text", "json"]),
+        (&["robot"], &["text", "json", "csv"]),
         (&["sweep", "rmrc"], &["csv", "json"]),
         (&["sweep", "poles"], &["csv", "json"]),
     ];
@@ -137,7 +137,7 @@ fn each_subcommand_lists_and_accepts_only_its_formats() {
     );
     fails_naming(
         &["robot", "robots/planar3r.toml", "--q", "0,0,0", "--format", "csv"],
-        &["'csv'", "text, json"],
+        &["--format", "text or json", "csv only for an --elastic --simulate run"],
         &["Csv"],
     );
     fails_naming(

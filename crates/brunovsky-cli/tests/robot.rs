@@ -260,7 +260,7 @@ fn bad_input_exits_2_with_one_line() {
             "--format",
             "csv",
         ],
-        &["--format", "[possible values: text, json]"],
+        &["--format", "text or json here (csv only for an --elastic --simulate run)"],
     );
     fails_naming(
         &["robot", "robots/no_such.toml", "--q", "0"],
