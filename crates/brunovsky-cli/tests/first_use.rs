@@ -137,7 +137,11 @@ fn each_subcommand_lists_and_accepts_only_its_formats() {
     );
     fails_naming(
         &["robot", "robots/planar3r.toml", "--q", "0,0,0", "--format", "csv"],
-        &["--format", "text or json", "csv only for an --elastic --simulate run"],
+        &[
+            "--format",
+            "text or json",
+            "csv only for an --elastic --simulate run",
+        ],
         &["Csv"],
     );
     fails_naming(

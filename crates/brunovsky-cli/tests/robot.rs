@@ -260,7 +260,10 @@ fn bad_input_exits_2_with_one_line() {
             "--format",
             "csv",
         ],
-        &["--format", "text or json here (csv only for an --elastic --simulate run)"],
+        &[
+            "--format",
+            "text or json here (csv only for an --elastic --simulate run)",
+        ],
     );
     fails_naming(
         &["robot", "robots/no_such.toml", "--q", "0"],
