@@ -362,9 +362,9 @@ pub fn check_domain(sys: &ControlAffine, region: &Region) -> Result<DomainReport
             };
             let violates = |v: f64| {
                 if kind.needs_positive() {
-                    !(v > 0.0)
+                    v.is_nan() || v <= 0.0
                 } else {
-                    !(v != 0.0 && v.is_finite())
+                    v == 0.0 || !v.is_finite()
                 }
             };
             if cert.nonzero && !(kind.needs_positive() && at(&centre) < 0.0) {
@@ -481,16 +481,15 @@ fn undefined_model(
         DomainKind::AbsoluteValue => format!("takes |{symbolic}| where it is not differentiable"),
     };
     let req = if kind.needs_positive() { "> 0" } else { "!= 0" };
+    let params = if params.is_empty() {
+        "the constants as written".to_string()
+    } else {
+        params.join(", ")
+    };
     LieError::UndefinedModel {
         entry: entry.to_string(),
         term: term.to_string(),
-        what,
-        value: condition.to_string(),
-        params: if params.is_empty() {
-            "the constants as written".into()
-        } else {
-            params.join(", ")
-        },
+        detail: format!("{what}; with {params} that is {condition}"),
         valid: format!("parameter values with {symbolic} {req}"),
     }
 }

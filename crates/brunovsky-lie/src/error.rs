@@ -50,19 +50,16 @@ pub enum LieError {
     /// fails (a denominator that is 0, the logarithm or fractional power of a non-positive constant).
     /// No verdict exists.
     #[error(
-        "the model is undefined everywhere: {entry} contains {term}, which {what}; with {params} that is {value}, so f and g are defined nowhere and there is no verdict (valid: {valid})"
+        "the model is undefined everywhere: {entry} contains {term}, which {detail}, so f and g are defined nowhere and there is no verdict (valid: {valid})"
     )]
     UndefinedModel {
         /// Where it occurs: `f[3] (x3')`, `g[1]`, `output 1`.
         entry: String,
         /// The sub-expression, as written.
         term: String,
-        /// What the sub-expression does (`divides by L`).
-        what: String,
-        /// The value of the condition's function for the parameter values (`0`).
-        value: String,
-        /// The parameter values that make it fail (`L = 0`).
-        params: String,
+        /// What the sub-expression does and its value for the parameter values that make it fail
+        /// (`divides by L; with L = 0 that is 0`).
+        detail: String,
         /// What would be valid.
         valid: String,
     },

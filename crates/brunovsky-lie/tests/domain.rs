@@ -31,7 +31,7 @@ fn zero_denominator_for_the_parameter_values_is_undefined_everywhere() {
     let r = Region::cube(3, -2.0, 2.0).unwrap();
     let e = check_domain(&s, &r).unwrap_err();
     assert!(
-        matches!(&e, LieError::UndefinedModel { entry, params, .. } if entry == "f[3] (x3')" && params == "L = 0"),
+        matches!(&e, LieError::UndefinedModel { entry, detail, .. } if entry == "f[3] (x3')" && detail.contains("with L = 0 that is 0")),
         "{e:?}"
     );
     // the verdict itself refuses: no "linearizable away from the singular set" for it
