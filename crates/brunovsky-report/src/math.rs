@@ -106,6 +106,8 @@ impl Math {
         let ml = match s {
             "->" => "→",
             "*" => "·",
+            // U+2212 MINUS SIGN, not the hyphen-minus
+            "-" => "\u{2212}",
             "<=" => "≤",
             ">=" => "≥",
             "!=" => "≠",

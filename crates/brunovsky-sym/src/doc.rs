@@ -341,7 +341,7 @@ fn mml(d: &Doc, out: &mut String) {
             out.push_str("<mrow>");
             for (i, (neg, t)) in ts.iter().enumerate() {
                 if *neg {
-                    out.push_str("<mo>-</mo>");
+                    out.push_str("<mo>&#x2212;</mo>");
                 } else if i > 0 {
                     out.push_str("<mo>+</mo>");
                 }
@@ -354,6 +354,11 @@ fn mml(d: &Doc, out: &mut String) {
             for (i, f) in fs.iter().enumerate() {
                 if i > 0 {
                     out.push_str("<mo>&#x2062;</mo>");
+                    // a thin space between juxtaposed factors, so that `d g m cos(x2)` does not
+                    // render as `dgmcos(x2)`; none after a numeric coefficient (`2x`)
+                    if !matches!(fs[i - 1], Doc::Num(_)) {
+                        out.push_str("<mspace width=\"0.1667em\"></mspace>");
+                    }
                 }
                 mml(f, out);
             }
@@ -366,7 +371,7 @@ fn mml(d: &Doc, out: &mut String) {
             out.push_str("</mfrac>");
         }
         Doc::Neg(a) => {
-            out.push_str("<mrow><mo>-</mo>");
+            out.push_str("<mrow><mo>&#x2212;</mo>");
             mml(a, out);
             out.push_str("</mrow>");
         }
@@ -433,6 +438,9 @@ impl Expr {
 
     /// Presentation MathML fragment (without the outer `<math>` element): `<mfrac>` for
     /// fractions, `<msub>` for `J1 -> J_1`, `<msup>` for powers, `<mi>sin</mi>` for functions.
+    /// A minus sign is U+2212 (`&#x2212;`, not the hyphen); juxtaposed factors are joined by an
+    /// invisible times and a thin space (`<mspace width="0.1667em">`), except after a numeric
+    /// coefficient.
     ///
     /// # Examples
     /// ```
@@ -440,6 +448,10 @@ impl Expr {
     /// assert_eq!(
     ///     parse("K/J1").unwrap().to_mathml(),
     ///     "<mfrac><mi>K</mi><msub><mi>J</mi><mn>1</mn></msub></mfrac>"
+    /// );
+    /// assert_eq!(
+    ///     parse("-m*g").unwrap().to_mathml(),
+    ///     "<mrow><mo>&#x2212;</mo><mrow><mi>g</mi><mo>&#x2062;</mo><mspace width=\"0.1667em\"></mspace><mi>m</mi></mrow></mrow>"
     /// );
     /// ```
     pub fn to_mathml(&self) -> String {

@@ -156,10 +156,30 @@ fn build(opts: &Options, s: &mut Section) -> Result<(), BoxError> {
                 lin.r,
                 nf.holds,
                 nf.method,
-                match &lin.singular_set {
-                    SingularSet::Empty => "empty (det A is free of the states)".to_string(),
-                    SingularSet::Zeros(e) => format!("det A = {e} = 0"),
-                    SingularSet::Large { nodes, .. } => format!("det A = 0 ({nodes} DAG nodes)"),
+                {
+                    // is {det A = 0} empty on the region? (interval certificate with the bound values)
+                    let certified = lin.singular_set.expr().and_then(|det| {
+                        let params: std::collections::BTreeMap<_, f64> = sys
+                            .params()
+                            .iter()
+                            .map(|(p, v)| v.map(|v| (p.clone(), v)))
+                            .collect::<Option<_>>()?;
+                        brunovsky_lie::certify_nonzero(det, sys.states(), &params, &region.bounds, &Default::default())
+                            .ok()
+                            .filter(|c| c.nonzero)
+                    });
+                    let on_box = match &certified {
+                        Some(c) => format!(
+                            ": empty on the region (det A != 0 and defined there, certified by interval arithmetic over {} boxes)",
+                            c.boxes_examined
+                        ),
+                        None => String::new(),
+                    };
+                    match &lin.singular_set {
+                        SingularSet::Empty => "empty (det A is free of the states)".to_string(),
+                        SingularSet::Zeros(e) => format!("{{det A = {e} = 0}}{on_box}"),
+                        SingularSet::Large { nodes, .. } => format!("{{det A = 0}} ({nodes} DAG nodes){on_box}"),
+                    }
                 }
             ));
         }

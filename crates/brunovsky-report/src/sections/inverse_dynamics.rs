@@ -50,7 +50,7 @@ fn build(opts: &Options, s: &mut Section) -> Result<(), BoxError> {
         Math::eq(
             Math::ident("v"),
             Math::raw(
-                "<mrow><msub><mover><mi>θ</mi><mo>¨</mo></mover><mi>d</mi></msub><mo>+</mo><msub><mi>k</mi><mn>2</mn></msub><mo>(</mo><msub><mover><mi>θ</mi><mo>˙</mo></mover><mi>d</mi></msub><mo>-</mo><mover><mi>θ</mi><mo>˙</mo></mover><mo>)</mo><mo>+</mo><msub><mi>k</mi><mn>1</mn></msub><mo>(</mo><msub><mi>θ</mi><mi>d</mi></msub><mo>-</mo><mi>θ</mi><mo>)</mo></mrow>",
+                "<mrow><msub><mover><mi>θ</mi><mo>¨</mo></mover><mi>d</mi></msub><mo>+</mo><msub><mi>k</mi><mn>2</mn></msub><mo>(</mo><msub><mover><mi>θ</mi><mo>˙</mo></mover><mi>d</mi></msub><mo>&#x2212;</mo><mover><mi>θ</mi><mo>˙</mo></mover><mo>)</mo><mo>+</mo><msub><mi>k</mi><mn>1</mn></msub><mo>(</mo><msub><mi>θ</mi><mi>d</mi></msub><mo>&#x2212;</mo><mi>θ</mi><mo>)</mo></mrow>",
                 "\\ddot\\theta_d + k_2 (\\dot\\theta_d - \\dot\\theta) + k_1 (\\theta_d - \\theta)",
                 "v = theta_d'' + k2 (theta_d' - theta') + k1 (theta_d - theta)",
             ),
