@@ -20,21 +20,8 @@ use brunovsky_robot::{Robot, RobotError};
 use brunovsky_sym::{Expr, Symbol};
 use nalgebra::Complex;
 
-/// splitmix64: deterministic uniform numbers in [lo, hi).
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self, lo: f64, hi: f64) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        lo + (hi - lo) * (z >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn vec(&mut self, n: usize, lo: f64, hi: f64) -> Vec<f64> {
-        (0..n).map(|_| self.next(lo, hi)).collect()
-    }
-}
+mod common;
+use common::Rng;
 
 fn shipped(name: &str) -> Robot {
     Robot::load(
