@@ -947,17 +947,10 @@ fn mimo_part(
         _ => None,
     };
     // is {det A = 0} empty on the box? (interval certificate of det A with the bound values)
-    let det_certified = lin.as_ref().and_then(|l| {
-        let det = l.singular_set.expr()?;
-        let params: std::collections::BTreeMap<Symbol, f64> = sys
-            .params()
-            .iter()
-            .map(|(p, v)| v.map(|v| (p.clone(), v)))
-            .collect::<Option<_>>()?;
-        brunovsky_lie::certify_nonzero(det, sys.states(), &params, &region.bounds, &Default::default())
-            .ok()
-            .map(|c| c.nonzero)
-    });
+    let det_certified = lin
+        .as_ref()
+        .and_then(|l| l.singular_set_certificate(sys, &region.bounds))
+        .map(|c| c.nonzero);
     Ok(MimoPart {
         det_certified,
         rep,

@@ -424,7 +424,7 @@ pub fn check_domain(sys: &ControlAffine, region: &Region) -> Result<DomainReport
 }
 
 /// A state-free condition decided exactly where it can be: `c != 0` by the zero test, `c > 0` by
-/// the sign of an exact rational, else of its interval enclosure at a point.
+/// the sign of an exact rational, else by its interval enclosure, else by its `f64` value.
 fn state_free_holds(c: &Expr, positive: bool) -> bool {
     if let Node::Rat(r) = c.node() {
         return if positive {
@@ -433,22 +433,18 @@ fn state_free_holds(c: &Expr, positive: bool) -> bool {
             !r.is_zero()
         };
     }
-    let zero = c.is_zero().is_zero();
-    if zero {
+    if c.is_zero().is_zero() {
         return false;
     }
     if !positive {
         return true;
     }
-    match brunovsky_sym::interval::IntervalProgram::new(std::slice::from_ref(c), &[]) {
-        Ok(p) => {
-            let v = p.eval(&[]);
-            v[0].continuous && v[0].value.lo() > 0.0
-                || !(v[0].continuous && v[0].value.hi() <= 0.0)
-                    && c.eval(&HashMap::new()).is_ok_and(|x| x > 0.0)
-        }
-        Err(_) => c.eval(&HashMap::new()).is_ok_and(|x| x > 0.0),
-    }
+    let certified_positive = brunovsky_sym::interval::IntervalProgram::new(std::slice::from_ref(c), &[])
+        .is_ok_and(|p| {
+            let v = &p.eval(&[])[0];
+            v.continuous && v.value.lo() > 0.0
+        });
+    certified_positive || c.eval(&HashMap::new()).is_ok_and(|x| x > 0.0)
 }
 
 fn undefined_model(

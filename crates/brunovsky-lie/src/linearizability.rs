@@ -188,14 +188,10 @@ pub fn check_linearizability(
         // every point fails; the generic reason says it all
         failing.clear();
     }
-    for x in ctrl.region.undefined.iter().chain(&inv.undefined) {
-        if !failing.iter().any(|p: &FailingPoint| &p.x == x) {
-            failing.push(FailingPoint {
-                x: x.clone(),
-                reason: FailReason::Undefined,
-            });
-        }
-    }
+    push_undefined(
+        &mut failing,
+        ctrl.region.undefined.iter().chain(&inv.undefined).cloned(),
+    );
     for p in &inv.failing_points {
         failing.push(FailingPoint {
             x: p.x.clone(),
@@ -380,14 +376,7 @@ pub fn check_linearizability(
         (ctrl.det_bound.as_ref().is_some_and(&state_free) && ctrl.method.is_exact()) || det_certified;
     let dist_excluded = dist_free || witness.as_ref().is_none_or(&state_free) || dist_certified;
     let domain_ok = domain.holds_on_box();
-    for x in domain.failing_points() {
-        if !failing.iter().any(|p: &FailingPoint| p.x == x) {
-            failing.push(FailingPoint {
-                x,
-                reason: FailReason::Undefined,
-            });
-        }
-    }
+    push_undefined(&mut failing, domain.failing_points());
     let singular_set_excluded = generic_ok && det_free && dist_excluded && domain_ok;
     let certified_boxes: usize = det_scan
         .iter()
@@ -498,6 +487,18 @@ pub fn check_linearizability(
         distribution_scan,
         domain,
     })
+}
+
+/// Appends each of `points` not yet listed in `failing` as [`FailReason::Undefined`].
+pub(crate) fn push_undefined(failing: &mut Vec<FailingPoint>, points: impl IntoIterator<Item = Vec<f64>>) {
+    for x in points {
+        if !failing.iter().any(|p| p.x == x) {
+            failing.push(FailingPoint {
+                x,
+                reason: FailReason::Undefined,
+            });
+        }
+    }
 }
 
 /// The bound parameter values, `a = 0, b = 1/2`.

@@ -471,14 +471,7 @@ pub fn check_mimo_linearizability(
                     .into(),
             );
         }
-        for x in domain.failing_points() {
-            if !failing.iter().any(|p: &FailingPoint| p.x == x) {
-                failing.push(FailingPoint {
-                    x,
-                    reason: FailReason::Undefined,
-                });
-            }
-        }
+        crate::linearizability::push_undefined(&mut failing, domain.failing_points());
         Verdict::LinearizableAwayFromSingularSet
     };
     let method = match verdict {

@@ -114,6 +114,24 @@ pub struct MimoLinearization {
 }
 
 impl MimoLinearization {
+    /// The interval certificate of $\det A$ (bound values) on the box `bounds`: `Some` with
+    /// `nonzero = true` when $\{\det A = 0\}$ provably misses the box. `None` when the singular
+    /// set is empty by the formula, a parameter of `sys` is symbolic, or the certificate fails
+    /// to run.
+    pub fn singular_set_certificate(
+        &self,
+        sys: &ControlAffine,
+        bounds: &[(f64, f64)],
+    ) -> Option<crate::BoxCertificate> {
+        let det = self.singular_set.expr()?;
+        let params: std::collections::BTreeMap<Symbol, f64> = sys
+            .params
+            .iter()
+            .map(|(p, v)| v.map(|v| (p.clone(), v)))
+            .collect::<Option<_>>()?;
+        crate::certify::certify_nonzero(det, &sys.states, &params, bounds, &Default::default()).ok()
+    }
+
     /// The linearization of `sys` by `outputs` ($m$ of them, one per input).
     ///
     /// # Errors

@@ -158,16 +158,9 @@ fn build(opts: &Options, s: &mut Section) -> Result<(), BoxError> {
                 nf.method,
                 {
                     // is {det A = 0} empty on the region? (interval certificate with the bound values)
-                    let certified = lin.singular_set.expr().and_then(|det| {
-                        let params: std::collections::BTreeMap<_, f64> = sys
-                            .params()
-                            .iter()
-                            .map(|(p, v)| v.map(|v| (p.clone(), v)))
-                            .collect::<Option<_>>()?;
-                        brunovsky_lie::certify_nonzero(det, sys.states(), &params, &region.bounds, &Default::default())
-                            .ok()
-                            .filter(|c| c.nonzero)
-                    });
+                    let certified = lin
+                        .singular_set_certificate(sys, &region.bounds)
+                        .filter(|c| c.nonzero);
                     let on_box = match &certified {
                         Some(c) => format!(
                             ": empty on the region (det A != 0 and defined there, certified by interval arithmetic over {} boxes)",
